@@ -1,0 +1,934 @@
+//! The configuration schema: one serde type, parsed from TOML by the host and sent to the kernel
+//! process as a postcard blob.
+//!
+//! Every field carries its unit in its name (`od_mm`, `wob_kn`, `dt_s`); the kernel converts to SI
+//! in one place (`drilltwin_kernel::model`) using [`crate::units`]. `Default` is the embedded
+//! default case: the paper's well (Table 1, with the last collar at 15 m as the depth column says,
+//! MODEL.md §9.1) and operating point (Table 2).
+//!
+//! [`Config::validate`] checks every field up front and returns a [`ConfigError`] that names the
+//! key (as the TOML path), the value and the allowed range, so that a validated config can never
+//! produce a non-finite or unstable model.
+
+use heapless::{String, Vec};
+use serde::{Deserialize, Serialize};
+
+/// Maximum number of string sections in a configuration.
+pub const MAX_SECTIONS: usize = 24;
+/// Maximum length of a section name, bytes.
+pub const MAX_NAME: usize = 32;
+/// Element counts compiled into the host binary (const-generic kernel sizes).
+pub const COMPILED_ELEMENTS: [u32; 4] = [32, 64, 128, 256];
+
+/// The whole configuration of one twin.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    /// The well: mud and hole.
+    pub well: Well,
+    /// The drill string, top to bottom.
+    pub string: StringConfig,
+    /// Steel properties.
+    pub material: Material,
+    /// Operating point.
+    pub operation: Operation,
+    /// Bit–rock interaction (MODEL.md §3.2, §4).
+    pub bit_rock: BitRock,
+    /// The composite impact tool (MODEL.md §5).
+    pub tool: Tool,
+    /// Damping (MODEL.md §1.5).
+    pub damping: Damping,
+    /// Wellbore contact (MODEL.md §6).
+    pub contact: Contact,
+    /// Simulation and solver settings (MODEL.md §7, §8).
+    pub sim: Sim,
+    /// Plausibility limits for surface input (values outside are rejected and held).
+    pub input: InputLimits,
+}
+
+/// Mud and hole.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Well {
+    /// Mud density, g/cm³ (paper: 1.8).
+    pub mud_density_g_cm3: f64,
+    /// Hole diameter, mm; `None` = the bit diameter. A section may override it.
+    pub hole_diameter_mm: Option<f64>,
+}
+
+impl Default for Well {
+    fn default() -> Self {
+        Self { mud_density_g_cm3: 1.8, hole_diameter_mm: None }
+    }
+}
+
+/// The drill string.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StringConfig {
+    /// Sections top to bottom. A file that sets this list replaces the whole default string.
+    pub sections: Vec<Section, MAX_SECTIONS>,
+    /// Element-length weight of BHA sections relative to pipe in the mesher: a BHA element is
+    /// about this many times shorter than a pipe element (MODEL.md §7: pipe ≈ one joint or more,
+    /// BHA 1–2 m).
+    pub bha_refinement: f64,
+}
+
+impl Default for StringConfig {
+    fn default() -> Self {
+        Self { sections: paper_sections(false), bha_refinement: 24.0 }
+    }
+}
+
+/// What a section is; decides meshing weight, added mass and contact treatment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SectionKind {
+    /// Drill pipe.
+    Pipe,
+    /// Heavy-weight drill pipe.
+    Hwdp,
+    /// Drill collar.
+    Collar,
+    /// Stabilizer (contact with C_m = 1, no Couette drag, MODEL.md §1.2, §1.5).
+    Stabilizer,
+    /// The composite impact tool body.
+    Tool,
+    /// The bit (the last section).
+    Bit,
+}
+
+impl SectionKind {
+    /// True for everything below the drill pipe and HWDP (meshed finer).
+    pub fn is_bha(self) -> bool {
+        !matches!(self, SectionKind::Pipe)
+    }
+}
+
+/// One section of the string.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Section {
+    /// Free text name (≤ 32 bytes).
+    pub name: String<MAX_NAME>,
+    /// Section kind.
+    pub kind: SectionKind,
+    /// Outer diameter, mm (body; used for stiffness and mass).
+    pub od_mm: f64,
+    /// Inner diameter, mm (0 for a solid bit).
+    pub id_mm: f64,
+    /// Length, m.
+    pub length_m: f64,
+    /// Contact diameter, mm (default: `od_mm`); a stabilizer's blade diameter.
+    #[serde(default)]
+    pub contact_diameter_mm: Option<f64>,
+    /// Hole diameter along this section, mm (default: `well.hole_diameter_mm`, then bit diameter).
+    #[serde(default)]
+    pub hole_diameter_mm: Option<f64>,
+    /// Mass eccentricity, mm (MODEL.md §1.4; default 0 = off).
+    #[serde(default)]
+    pub eccentricity_mm: f64,
+}
+
+fn section(
+    name: &str,
+    kind: SectionKind,
+    od_mm: f64,
+    id_mm: f64,
+    length_m: f64,
+    contact_diameter_mm: Option<f64>,
+) -> Section {
+    let mut n = String::new();
+    // Names here are literals shorter than MAX_NAME.
+    let _ = n.push_str(name);
+    Section {
+        name: n,
+        kind,
+        od_mm,
+        id_mm,
+        length_m,
+        contact_diameter_mm,
+        hole_diameter_mm: None,
+        eccentricity_mm: 0.0,
+    }
+}
+
+/// The paper's Table 1 string (MODEL.md §9.1), last collar 15 m (depth column, total 5450.4 m).
+/// `conventional = true` replaces the impact tool by a 228.6/76.2 collar of the same length.
+pub fn paper_sections(conventional: bool) -> Vec<Section, MAX_SECTIONS> {
+    use SectionKind::*;
+    let tool = if conventional {
+        section("short drill collar", Collar, 228.6, 76.2, 4.0, None)
+    } else {
+        section("composite impact tool", Tool, 245.0, 40.0, 4.0, None)
+    };
+    let list = [
+        section("drill pipe", Pipe, 139.7, 121.4, 5130.0, None),
+        section("heavy weight pipe", Hwdp, 139.7, 92.1, 135.0, None),
+        section("drill collar 203", Collar, 203.2, 71.4, 135.0, None),
+        section("drill collar 229", Collar, 228.6, 76.2, 18.0, None),
+        section("stabilizer", Stabilizer, 328.0, 71.4, 2.0, Some(328.0)),
+        section("drill collar 229", Collar, 228.6, 76.2, 9.0, None),
+        section("stabilizer", Stabilizer, 328.0, 71.4, 2.0, Some(328.0)),
+        section("drill collar 229", Collar, 228.6, 76.2, 15.0, None),
+        tool,
+        section("PDC bit", Bit, 333.4, 0.0, 0.4, None),
+    ];
+    let mut v = Vec::new();
+    for s in list {
+        let _ = v.push(s);
+    }
+    v
+}
+
+/// Steel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Material {
+    /// Young's modulus, GPa.
+    pub youngs_modulus_gpa: f64,
+    /// Poisson's ratio.
+    pub poisson_ratio: f64,
+    /// Density, kg/m³.
+    pub density_kg_m3: f64,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Self { youngs_modulus_gpa: 206.0, poisson_ratio: 0.3, density_kg_m3: 7850.0 }
+    }
+}
+
+/// Operating point (Table 2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Operation {
+    /// Surface (top drive) speed, rpm, used by `simulate` when no input series is given.
+    pub surface_rpm: f64,
+    /// Static weight on bit W0, kN.
+    pub wob_kn: f64,
+    /// WOB harmonic amplitude Wa in W0 + Wa·sin(nΩt), kN. 3.6 kN was calibrated (MODEL.md §3.2)
+    /// against the paper's conventional bit-force band 139.2–146.5 kN.
+    pub wob_amplitude_kn: f64,
+    /// Bit factor n (1 for PDC, 3 for tri-cone).
+    pub bit_factor: u32,
+}
+
+impl Default for Operation {
+    fn default() -> Self {
+        Self { surface_rpm: 120.0, wob_kn: 140.0, wob_amplitude_kn: 3.6, bit_factor: 1 }
+    }
+}
+
+/// How the bit is held axially (MODEL.md §3.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BitAxial {
+    /// Option B: a unilateral rock spring positioned so that the static bit force is W0.
+    RockSpring,
+    /// Option A: the force W(t) applied on the bit.
+    Force,
+}
+
+/// Bit–rock interaction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BitRock {
+    /// Coulomb (dynamic) friction coefficient μ_c.
+    pub mu_c: f64,
+    /// Static friction coefficient μ_s.
+    pub mu_s: f64,
+    /// Velocity-weakening decay γ, s/rad.
+    pub gamma_s_rad: f64,
+    /// Bit diameter, mm (R_b = d/2).
+    pub bit_diameter_mm: f64,
+    /// Axial boundary condition at the bit.
+    pub axial_model: BitAxial,
+    /// Rock spring stiffness k_r, N/m (Option B). MODEL.md §3.2 suggests 1e8–1e9.
+    pub rock_stiffness_n_m: f64,
+    /// Rock dashpot c_r, N·s/m (Option B).
+    pub rock_damping_n_s_m: f64,
+    /// Zero-velocity band D_v, rad/s (MODEL.md §4).
+    pub stick_band_rad_s: f64,
+    /// Use the dynamic bit force in T_bit (true, MODEL.md §4) or the static W(t) (false).
+    pub dynamic_wob_in_torque: bool,
+}
+
+impl Default for BitRock {
+    fn default() -> Self {
+        Self {
+            mu_c: 0.02,
+            mu_s: 0.08,
+            gamma_s_rad: 0.18,
+            bit_diameter_mm: 333.4,
+            axial_model: BitAxial::RockSpring,
+            rock_stiffness_n_m: 5.0e8,
+            rock_damping_n_s_m: 1.0e5,
+            stick_band_rad_s: 1.0e-3,
+            dynamic_wob_in_torque: true,
+        }
+    }
+}
+
+/// Pulse presets (MODEL.md §5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ToolPreset {
+    /// Rect pulses, t_a = t_t = T/2, no transit or reversing time (default).
+    P1,
+    /// Half-sine impacts: t_a = t_t = 5 ms, t_f = 20 ms, rest reversing.
+    P2,
+    /// Explicit times from `axial_contact_s`, `fluid_transit_s`, `torsional_contact_s`, `shape`.
+    #[serde(rename = "custom")]
+    Custom,
+}
+
+/// Pulse shape.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PulseShape {
+    /// 1 during contact.
+    Rect,
+    /// sin(π τ / w) during contact.
+    HalfSine,
+}
+
+/// Where the axial pulse acts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ToolApplication {
+    /// F on the tool/bit connection node (MODEL.md §5, eq. 4).
+    Node,
+    /// +F on the lower tool node and −F on the upper (an internal hammer–housing pair).
+    ForcePair,
+}
+
+/// The composite impact tool.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Tool {
+    /// The composite speed-up BHA (true) or the conventional BHA (false).
+    pub enabled: bool,
+    /// Axial impact force F_A, kN.
+    pub axial_force_kn: f64,
+    /// Torsional impact torque T_A, kN·m.
+    pub torque_knm: f64,
+    /// Pulse frequency, Hz (T = 1/f).
+    pub frequency_hz: f64,
+    /// Timing preset.
+    pub preset: ToolPreset,
+    /// Custom: axial contact time t_a, s.
+    pub axial_contact_s: f64,
+    /// Custom: fluid transit time t_f, s.
+    pub fluid_transit_s: f64,
+    /// Custom: torsional contact time t_t, s.
+    pub torsional_contact_s: f64,
+    /// Custom: pulse shape.
+    pub shape: PulseShape,
+    /// Where the axial pulse acts.
+    pub application: ToolApplication,
+}
+
+impl Default for Tool {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            axial_force_kn: 60.0,
+            torque_knm: 1.6,
+            frequency_hz: 10.0,
+            preset: ToolPreset::P1,
+            axial_contact_s: 0.05,
+            fluid_transit_s: 0.0,
+            torsional_contact_s: 0.05,
+            shape: PulseShape::Rect,
+            application: ToolApplication::Node,
+        }
+    }
+}
+
+/// Damping (MODEL.md §1.5). Every coefficient may be 0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Damping {
+    /// Mass-proportional Rayleigh α, 1/s; applied to the lateral DOFs only (on u and θx it would
+    /// be a drag on the absolute rotation, MODEL.md §1.5).
+    pub rayleigh_alpha_per_s: f64,
+    /// Stiffness-proportional Rayleigh β, s (on the linear stiffness). 3.2e-4 = 1 % at 10 Hz.
+    pub rayleigh_beta_s: f64,
+    /// Mud plastic viscosity for Couette torsional and axial drag, Pa·s.
+    pub mud_plastic_viscosity_pa_s: f64,
+    /// Lateral drag coefficient C_D (linearised Morison drag).
+    pub lateral_drag_coefficient: f64,
+    /// Reference lateral speed for the linearised drag, m/s.
+    pub lateral_drag_ref_speed_m_s: f64,
+}
+
+impl Default for Damping {
+    fn default() -> Self {
+        Self {
+            rayleigh_alpha_per_s: 0.0,
+            rayleigh_beta_s: 3.2e-4,
+            mud_plastic_viscosity_pa_s: 0.04,
+            lateral_drag_coefficient: 1.0,
+            lateral_drag_ref_speed_m_s: 0.1,
+        }
+    }
+}
+
+/// Contact law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactLaw {
+    /// F_n = K_h δ^1.5 (eq. 6).
+    Hertz,
+    /// F_n = K_c δ.
+    Linear,
+}
+
+/// Wellbore contact (MODEL.md §6).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Contact {
+    /// String–wall friction μ_w.
+    pub friction: f64,
+    /// Hertz stiffness K_h, N/m^1.5.
+    pub hertz_stiffness_n_m1_5: f64,
+    /// Linear stiffness K_c, N/m (law = "linear").
+    pub linear_stiffness_n_m: f64,
+    /// Contact law.
+    pub law: ContactLaw,
+    /// Contact dashpot c_c, N·s/m (acts only while in contact and pressing in).
+    pub damping_n_s_m: f64,
+    /// Friction regularisation speed v_ε, m/s.
+    pub friction_reg_speed_m_s: f64,
+}
+
+impl Default for Contact {
+    fn default() -> Self {
+        Self {
+            friction: 0.25,
+            hertz_stiffness_n_m1_5: 1.0e10,
+            linear_stiffness_n_m: 1.0e8,
+            law: ContactLaw::Hertz,
+            damping_n_s_m: 5.0e4,
+            friction_reg_speed_m_s: 1.0e-3,
+        }
+    }
+}
+
+/// Linear solver used in each step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Solver {
+    /// The paper's node iteration: symmetric block Gauss–Seidel sweeps (MODEL.md §8).
+    NodeIteration,
+    /// Block-tridiagonal direct solve (block Thomas) with the local nonlinearities linearised at
+    /// the current iterate, repeated up to `max_sweeps` times (MODEL.md §8.4).
+    Direct,
+}
+
+/// Mass matrix.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MassModel {
+    /// Consistent (MODEL.md §1.1, default).
+    Consistent,
+    /// Lumped (row-sum / HRZ for rotations).
+    Lumped,
+}
+
+/// When the nonlinear coupling stiffness is refreshed (MODEL.md §2.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GeometricUpdate {
+    /// From the current element strain and twist, once per step (default).
+    PerStep,
+    /// From the initial static state, never refreshed.
+    Frozen,
+    /// No geometric stiffness.
+    Off,
+}
+
+/// Initial state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Initial {
+    /// Static axial equilibrium at W0, not rotating; the top is then spun up.
+    Rest,
+    /// Uniform rotation at the surface speed with the steady wind-up.
+    Steady,
+}
+
+/// Simulation and solver settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Sim {
+    /// Time step, s.
+    pub dt_s: f64,
+    /// Simulated duration for `simulate`, s.
+    pub duration_s: f64,
+    /// Number of finite elements (one of the compiled sizes).
+    pub elements: u32,
+    /// Hard bound on solver sweeps (node iteration) or iterations (direct) per step.
+    pub max_sweeps: u32,
+    /// Convergence tolerance on the sweep increment relative to the step increment (MODEL.md §8.2).
+    pub tolerance: f64,
+    /// Output sampling rate for time series, Hz.
+    pub output_hz: f64,
+    /// Initial state.
+    pub initial: Initial,
+    /// Top-speed ramp time from rest, s (0 = step).
+    pub spinup_s: f64,
+    /// Solver.
+    pub solver: Solver,
+    /// Newmark γ (paper's α).
+    pub newmark_gamma: f64,
+    /// Newmark β.
+    pub newmark_beta: f64,
+    /// Mass matrix.
+    pub mass: MassModel,
+    /// Geometric stiffness update policy.
+    pub geometric_update: GeometricUpdate,
+    /// Sliding window for the stick–slip severity, s.
+    pub severity_window_s: f64,
+}
+
+impl Default for Sim {
+    fn default() -> Self {
+        Self {
+            dt_s: 1.0e-4,
+            duration_s: 60.0,
+            elements: 128,
+            max_sweeps: 8,
+            tolerance: 1.0e-6,
+            output_hz: 200.0,
+            initial: Initial::Rest,
+            spinup_s: 0.0,
+            solver: Solver::NodeIteration,
+            newmark_gamma: 0.5,
+            newmark_beta: 0.25,
+            mass: MassModel::Consistent,
+            geometric_update: GeometricUpdate::PerStep,
+            severity_window_s: 20.0,
+        }
+    }
+}
+
+/// Plausibility limits for surface input. A sample outside them is rejected and the last good
+/// value is held (flagged on the estimate).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InputLimits {
+    /// Largest accepted |surface speed|, rpm.
+    pub max_surface_rpm: f64,
+    /// Largest accepted WOB set-point, kN.
+    pub max_wob_kn: f64,
+    /// Largest accepted |surface torque|, kN·m.
+    pub max_surface_torque_knm: f64,
+    /// Largest accepted hook load, kN.
+    pub max_hook_load_kn: f64,
+}
+
+impl Default for InputLimits {
+    fn default() -> Self {
+        Self {
+            max_surface_rpm: 400.0,
+            max_wob_kn: 2000.0,
+            max_surface_torque_knm: 200.0,
+            max_hook_load_kn: 20000.0,
+        }
+    }
+}
+
+/// A configuration error: which key, which value, what was allowed. Each invalid setting has its
+/// own variant so that callers (and tests) can tell them apart.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ConfigError {
+    /// A number is NaN or infinite.
+    NonFinite {
+        /// TOML key.
+        key: Key,
+        /// The value.
+        value: f64,
+    },
+    /// A number is outside its allowed range `[min, max]`.
+    OutOfRange {
+        /// TOML key.
+        key: Key,
+        /// The value.
+        value: f64,
+        /// Smallest allowed value.
+        min: f64,
+        /// Largest allowed value.
+        max: f64,
+    },
+    /// A section's inner diameter is not smaller than its outer diameter.
+    IdNotLessThanOd {
+        /// Section index (0 = top).
+        section: usize,
+        /// ID, mm.
+        id_mm: f64,
+        /// OD, mm.
+        od_mm: f64,
+    },
+    /// The hole is not larger than a component's contact diameter.
+    HoleTooSmall {
+        /// Section index.
+        section: usize,
+        /// Hole diameter, mm.
+        hole_mm: f64,
+        /// Component contact diameter, mm.
+        component_mm: f64,
+    },
+    /// Newmark parameters outside unconditional stability (γ ≥ ½, β ≥ ¼(½+γ)²).
+    UnstableNewmark {
+        /// γ.
+        gamma: f64,
+        /// β.
+        beta: f64,
+        /// Smallest stable β for this γ.
+        beta_min: f64,
+    },
+    /// Fewer elements than sections (every section needs at least one).
+    TooFewElements {
+        /// Configured elements.
+        elements: u32,
+        /// Number of sections.
+        sections: usize,
+    },
+    /// The element count is not one this kernel was built for.
+    ElementsMismatch {
+        /// Configured elements.
+        configured: u32,
+        /// Compiled size.
+        compiled: usize,
+    },
+    /// The string needs at least one section, and its last section must be the bit.
+    NoBit,
+    /// A bit section above the last section.
+    BitNotLast {
+        /// Section index.
+        section: usize,
+    },
+    /// `preset = "custom"` timing exceeds the period.
+    ToolTimingExceedsPeriod {
+        /// t_a + t_f + t_t, s.
+        busy_s: f64,
+        /// 1/f, s.
+        period_s: f64,
+    },
+    /// μ_s < μ_c.
+    StaticBelowDynamic {
+        /// μ_s.
+        mu_s: f64,
+        /// μ_c.
+        mu_c: f64,
+    },
+}
+
+/// A configuration key: a static TOML path, optionally inside a section of the string.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Key {
+    /// The key path, e.g. `"sim.dt_s"` or, for a section field, `"od_mm"`.
+    pub path: &'static str,
+    /// For `string.sections[i].<path>`: the section index.
+    pub section: Option<usize>,
+}
+
+impl Key {
+    const fn top(path: &'static str) -> Self {
+        Self { path, section: None }
+    }
+    const fn sec(section: usize, path: &'static str) -> Self {
+        Self { path, section: Some(section) }
+    }
+}
+
+impl core::fmt::Display for Key {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self.section {
+            Some(i) => write!(f, "string.sections[{i}].{}", self.path),
+            None => f.write_str(self.path),
+        }
+    }
+}
+
+impl core::fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            ConfigError::NonFinite { key, value } => {
+                write!(f, "{key} = {value} is not a finite number")
+            }
+            ConfigError::OutOfRange { key, value, min, max } => {
+                write!(f, "{key} = {value} is out of range (allowed {min} ..= {max})")
+            }
+            ConfigError::IdNotLessThanOd { section, id_mm, od_mm } => write!(
+                f,
+                "string.sections[{section}].id_mm = {id_mm} must be smaller than od_mm = {od_mm}"
+            ),
+            ConfigError::HoleTooSmall { section, hole_mm, component_mm } => write!(
+                f,
+                "string.sections[{section}]: hole diameter {hole_mm} mm must exceed the component's contact diameter {component_mm} mm"
+            ),
+            ConfigError::UnstableNewmark { gamma, beta, beta_min } => write!(
+                f,
+                "sim.newmark_beta = {beta} with sim.newmark_gamma = {gamma} is not unconditionally stable (need gamma >= 0.5 and beta >= {beta_min})"
+            ),
+            ConfigError::TooFewElements { elements, sections } => write!(
+                f,
+                "sim.elements = {elements} is fewer than the {sections} sections (each needs at least one element)"
+            ),
+            ConfigError::ElementsMismatch { configured, compiled } => write!(
+                f,
+                "sim.elements = {configured} does not match this kernel's compiled size {compiled}"
+            ),
+            ConfigError::NoBit => {
+                f.write_str("string.sections: the last section must be the bit (kind = \"bit\")")
+            }
+            ConfigError::BitNotLast { section } => write!(
+                f,
+                "string.sections[{section}].kind = \"bit\" but the bit must be the last section"
+            ),
+            ConfigError::ToolTimingExceedsPeriod { busy_s, period_s } => write!(
+                f,
+                "tool: axial_contact_s + fluid_transit_s + torsional_contact_s = {busy_s} s exceeds the period 1/frequency_hz = {period_s} s"
+            ),
+            ConfigError::StaticBelowDynamic { mu_s, mu_c } => {
+                write!(f, "bit_rock.mu_s = {mu_s} must not be below bit_rock.mu_c = {mu_c}")
+            }
+        }
+    }
+}
+
+fn check(key: Key, value: f64, min: f64, max: f64) -> Result<(), ConfigError> {
+    if !value.is_finite() {
+        return Err(ConfigError::NonFinite { key, value });
+    }
+    if value < min || value > max {
+        return Err(ConfigError::OutOfRange { key, value, min, max });
+    }
+    Ok(())
+}
+
+/// Smallest positive value used as an exclusive lower bound in range checks.
+const TINY: f64 = f64::MIN_POSITIVE;
+
+impl Config {
+    /// The embedded default case with the tool on (`composite`) or replaced by a collar.
+    pub fn paper(composite: bool) -> Self {
+        let mut c = Config::default();
+        c.tool.enabled = composite;
+        c.string.sections = paper_sections(!composite);
+        c
+    }
+
+    /// Total string length, m.
+    pub fn string_length_m(&self) -> f64 {
+        self.string.sections.iter().map(|s| s.length_m).sum()
+    }
+
+    /// The hole diameter of section `i`, mm: the section's own, else the well's, else the bit's.
+    pub fn hole_diameter_mm(&self, i: usize) -> f64 {
+        self.string
+            .sections
+            .get(i)
+            .and_then(|s| s.hole_diameter_mm)
+            .or(self.well.hole_diameter_mm)
+            .unwrap_or(self.bit_rock.bit_diameter_mm)
+    }
+
+    /// Check every field; the first error found is returned.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let k = Key::top;
+        check(k("well.mud_density_g_cm3"), self.well.mud_density_g_cm3, 0.0, 3.0)?;
+        if let Some(h) = self.well.hole_diameter_mm {
+            check(k("well.hole_diameter_mm"), h, TINY, 2000.0)?;
+        }
+        let m = &self.material;
+        check(k("material.youngs_modulus_gpa"), m.youngs_modulus_gpa, 1.0, 1000.0)?;
+        check(k("material.poisson_ratio"), m.poisson_ratio, 0.0, 0.499)?;
+        check(k("material.density_kg_m3"), m.density_kg_m3, 100.0, 30000.0)?;
+        check(k("string.bha_refinement"), self.string.bha_refinement, 1.0, 1000.0)?;
+
+        let secs = &self.string.sections;
+        match secs.last() {
+            Some(s) if s.kind == SectionKind::Bit => {}
+            _ => return Err(ConfigError::NoBit),
+        }
+        for (i, s) in secs.iter().enumerate() {
+            if s.kind == SectionKind::Bit && i + 1 != secs.len() {
+                return Err(ConfigError::BitNotLast { section: i });
+            }
+            check(Key::sec(i, "od_mm"), s.od_mm, TINY, 2000.0)?;
+            check(Key::sec(i, "id_mm"), s.id_mm, 0.0, 2000.0)?;
+            if s.id_mm >= s.od_mm {
+                return Err(ConfigError::IdNotLessThanOd { section: i, id_mm: s.id_mm, od_mm: s.od_mm });
+            }
+            check(Key::sec(i, "length_m"), s.length_m, TINY, 20000.0)?;
+            check(Key::sec(i, "eccentricity_mm"), s.eccentricity_mm, 0.0, 100.0)?;
+            let contact = s.contact_diameter_mm.unwrap_or(s.od_mm);
+            check(Key::sec(i, "contact_diameter_mm"), contact, TINY, 2000.0)?;
+            if let Some(h) = s.hole_diameter_mm {
+                check(Key::sec(i, "hole_diameter_mm"), h, TINY, 2000.0)?;
+            }
+            let hole = self.hole_diameter_mm(i);
+            check(k("bit_rock.bit_diameter_mm"), self.bit_rock.bit_diameter_mm, TINY, 2000.0)?;
+            // The bit itself is the hole-maker: it is laterally restrained, not a contact node.
+            if s.kind != SectionKind::Bit && hole <= contact {
+                return Err(ConfigError::HoleTooSmall { section: i, hole_mm: hole, component_mm: contact });
+            }
+        }
+        let total = self.string_length_m();
+        check(k("string.sections (total length_m)"), total, 1.0, 20000.0)?;
+
+        let o = &self.operation;
+        check(k("operation.surface_rpm"), o.surface_rpm, 0.0, self.input.max_surface_rpm)?;
+        check(k("operation.wob_kn"), o.wob_kn, 0.0, self.input.max_wob_kn)?;
+        check(k("operation.wob_amplitude_kn"), o.wob_amplitude_kn, 0.0, self.input.max_wob_kn)?;
+        check(k("operation.bit_factor"), o.bit_factor as f64, 1.0, 12.0)?;
+
+        let b = &self.bit_rock;
+        check(k("bit_rock.mu_c"), b.mu_c, 0.0, 2.0)?;
+        check(k("bit_rock.mu_s"), b.mu_s, 0.0, 2.0)?;
+        if b.mu_s < b.mu_c {
+            return Err(ConfigError::StaticBelowDynamic { mu_s: b.mu_s, mu_c: b.mu_c });
+        }
+        check(k("bit_rock.gamma_s_rad"), b.gamma_s_rad, 0.0, 100.0)?;
+        check(k("bit_rock.rock_stiffness_n_m"), b.rock_stiffness_n_m, 1.0e3, 1.0e12)?;
+        check(k("bit_rock.rock_damping_n_s_m"), b.rock_damping_n_s_m, 0.0, 1.0e9)?;
+        check(k("bit_rock.stick_band_rad_s"), b.stick_band_rad_s, 1.0e-9, 1.0)?;
+
+        let t = &self.tool;
+        check(k("tool.axial_force_kn"), t.axial_force_kn, 0.0, 10000.0)?;
+        check(k("tool.torque_knm"), t.torque_knm, 0.0, 1000.0)?;
+        check(k("tool.frequency_hz"), t.frequency_hz, 0.01, 1000.0)?;
+        if t.preset == ToolPreset::Custom {
+            check(k("tool.axial_contact_s"), t.axial_contact_s, 0.0, 100.0)?;
+            check(k("tool.fluid_transit_s"), t.fluid_transit_s, 0.0, 100.0)?;
+            check(k("tool.torsional_contact_s"), t.torsional_contact_s, 0.0, 100.0)?;
+            let busy = t.axial_contact_s + t.fluid_transit_s + t.torsional_contact_s;
+            let period = 1.0 / t.frequency_hz;
+            if busy > period * (1.0 + 1e-9) {
+                return Err(ConfigError::ToolTimingExceedsPeriod { busy_s: busy, period_s: period });
+            }
+        }
+
+        let d = &self.damping;
+        check(k("damping.rayleigh_alpha_per_s"), d.rayleigh_alpha_per_s, 0.0, 1.0e3)?;
+        check(k("damping.rayleigh_beta_s"), d.rayleigh_beta_s, 0.0, 1.0)?;
+        check(k("damping.mud_plastic_viscosity_pa_s"), d.mud_plastic_viscosity_pa_s, 0.0, 10.0)?;
+        check(k("damping.lateral_drag_coefficient"), d.lateral_drag_coefficient, 0.0, 10.0)?;
+        check(k("damping.lateral_drag_ref_speed_m_s"), d.lateral_drag_ref_speed_m_s, 0.0, 100.0)?;
+
+        let c = &self.contact;
+        check(k("contact.friction"), c.friction, 0.0, 2.0)?;
+        check(k("contact.hertz_stiffness_n_m1_5"), c.hertz_stiffness_n_m1_5, 1.0e3, 1.0e15)?;
+        check(k("contact.linear_stiffness_n_m"), c.linear_stiffness_n_m, 1.0e3, 1.0e13)?;
+        check(k("contact.damping_n_s_m"), c.damping_n_s_m, 0.0, 1.0e9)?;
+        check(k("contact.friction_reg_speed_m_s"), c.friction_reg_speed_m_s, 1.0e-9, 10.0)?;
+
+        let s = &self.sim;
+        check(k("sim.dt_s"), s.dt_s, 1.0e-7, 0.1)?;
+        check(k("sim.duration_s"), s.duration_s, 0.0, 1.0e7)?;
+        check(k("sim.max_sweeps"), s.max_sweeps as f64, 1.0, 1000.0)?;
+        check(k("sim.tolerance"), s.tolerance, 1.0e-15, 1.0)?;
+        check(k("sim.output_hz"), s.output_hz, 1.0e-3, 1.0 / s.dt_s)?;
+        check(k("sim.spinup_s"), s.spinup_s, 0.0, 1.0e5)?;
+        check(k("sim.severity_window_s"), s.severity_window_s, 10.0 * s.dt_s, 3600.0)?;
+        check(k("sim.newmark_gamma"), s.newmark_gamma, 0.0, 1.5)?;
+        check(k("sim.newmark_beta"), s.newmark_beta, 0.0, 1.5)?;
+        let beta_min = 0.25 * (0.5 + s.newmark_gamma) * (0.5 + s.newmark_gamma);
+        if s.newmark_gamma < 0.5 || s.newmark_beta < beta_min * (1.0 - 1e-12) {
+            return Err(ConfigError::UnstableNewmark {
+                gamma: s.newmark_gamma,
+                beta: s.newmark_beta,
+                beta_min,
+            });
+        }
+        if (s.elements as usize) < secs.len() {
+            return Err(ConfigError::TooFewElements { elements: s.elements, sections: secs.len() });
+        }
+
+        let l = &self.input;
+        check(k("input.max_surface_rpm"), l.max_surface_rpm, 1.0, 10000.0)?;
+        check(k("input.max_wob_kn"), l.max_wob_kn, 1.0, 1.0e5)?;
+        check(k("input.max_surface_torque_knm"), l.max_surface_torque_knm, 1.0, 1.0e4)?;
+        check(k("input.max_hook_load_kn"), l.max_hook_load_kn, 1.0, 1.0e6)?;
+        Ok(())
+    }
+
+    /// A 64-bit FNV-1a hash of the postcard encoding: stamped on every estimate so a recording
+    /// can tell which configuration produced it. `None` if the config does not fit the buffer.
+    pub fn hash64(&self) -> Option<u64> {
+        let mut buf = [0u8; CONFIG_BLOB_MAX];
+        let bytes = postcard::to_slice(self, &mut buf).ok()?;
+        Some(fnv1a64(bytes))
+    }
+}
+
+/// Upper bound on a postcard-encoded [`Config`], bytes.
+pub const CONFIG_BLOB_MAX: usize = 4096;
+
+/// 64-bit FNV-1a.
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_is_valid_and_paper_length() {
+        let c = Config::default();
+        assert_eq!(c.validate(), Ok(()));
+        assert!((c.string_length_m() - 5450.4).abs() < 1e-9);
+        assert!(Config::paper(false).validate().is_ok());
+    }
+
+    #[test]
+    fn postcard_round_trip_and_hash() {
+        let c = Config::default();
+        let mut buf = [0u8; CONFIG_BLOB_MAX];
+        let n = postcard::to_slice(&c, &mut buf).unwrap().len();
+        let back: Config = postcard::from_bytes(&buf[..n]).unwrap();
+        assert_eq!(back, c);
+        assert_eq!(c.hash64(), back.hash64());
+        assert_ne!(Config::paper(false).hash64(), c.hash64());
+    }
+
+    #[test]
+    fn distinct_errors() {
+        let mut c = Config::default();
+        c.string.sections[0].id_mm = 150.0;
+        assert!(matches!(c.validate(), Err(ConfigError::IdNotLessThanOd { section: 0, .. })));
+
+        let mut c = Config::default();
+        c.sim.dt_s = 0.0;
+        assert!(matches!(c.validate(), Err(ConfigError::OutOfRange { key, .. }) if key.path == "sim.dt_s"));
+
+        let mut c = Config::default();
+        c.sim.dt_s = f64::NAN;
+        assert!(matches!(c.validate(), Err(ConfigError::NonFinite { .. })));
+
+        let mut c = Config::default();
+        c.well.hole_diameter_mm = Some(300.0);
+        assert!(matches!(c.validate(), Err(ConfigError::HoleTooSmall { section: 4, .. })));
+
+        let mut c = Config::default();
+        c.sim.newmark_gamma = 0.6;
+        assert!(matches!(c.validate(), Err(ConfigError::UnstableNewmark { .. })));
+
+        let mut c = Config::default();
+        c.sim.elements = 5;
+        assert!(matches!(c.validate(), Err(ConfigError::TooFewElements { .. })));
+
+        let mut c = Config::default();
+        c.string.sections[3].length_m = -1.0;
+        assert!(matches!(c.validate(), Err(ConfigError::OutOfRange { key, .. }) if key.section == Some(3)));
+    }
+}
