@@ -3,8 +3,8 @@
 //! This is the edge where the kernel's SI [`Estimate`] becomes rpm / kN / kN·m, converted once
 //! through `drilltwin_shared::units`.
 
-use drilltwin_shared::units::{n_to_kn, nm_to_knm, rad_s_to_rpm};
 use drilltwin_shared::Estimate;
+use drilltwin_shared::units::{n_to_kn, nm_to_knm, rad_s_to_rpm};
 use serde::{Deserialize, Serialize};
 
 /// One row of `timeseries.csv`. Field names are the CSV column names (a public contract: add

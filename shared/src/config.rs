@@ -58,7 +58,10 @@ pub struct Well {
 
 impl Default for Well {
     fn default() -> Self {
-        Self { mud_density_g_cm3: 1.8, hole_diameter_mm: None }
+        Self {
+            mud_density_g_cm3: 1.8,
+            hole_diameter_mm: None,
+        }
     }
 }
 
@@ -76,7 +79,10 @@ pub struct StringConfig {
 
 impl Default for StringConfig {
     fn default() -> Self {
-        Self { sections: paper_sections(false), bha_refinement: 24.0 }
+        Self {
+            sections: paper_sections(false),
+            bha_refinement: 24.0,
+        }
     }
 }
 
@@ -195,7 +201,11 @@ pub struct Material {
 
 impl Default for Material {
     fn default() -> Self {
-        Self { youngs_modulus_gpa: 206.0, poisson_ratio: 0.3, density_kg_m3: 7850.0 }
+        Self {
+            youngs_modulus_gpa: 206.0,
+            poisson_ratio: 0.3,
+            density_kg_m3: 7850.0,
+        }
     }
 }
 
@@ -216,7 +226,12 @@ pub struct Operation {
 
 impl Default for Operation {
     fn default() -> Self {
-        Self { surface_rpm: 120.0, wob_kn: 140.0, wob_amplitude_kn: 3.6, bit_factor: 1 }
+        Self {
+            surface_rpm: 120.0,
+            wob_kn: 140.0,
+            wob_amplitude_kn: 3.6,
+            bit_factor: 1,
+        }
     }
 }
 
@@ -503,7 +518,7 @@ impl Default for Sim {
             output_hz: 200.0,
             initial: Initial::Rest,
             spinup_s: 0.0,
-            solver: Solver::NodeIteration,
+            solver: Solver::Direct,
             newmark_gamma: 0.5,
             newmark_beta: 0.25,
             mass: MassModel::Consistent,
@@ -636,10 +651,16 @@ pub struct Key {
 
 impl Key {
     const fn top(path: &'static str) -> Self {
-        Self { path, section: None }
+        Self {
+            path,
+            section: None,
+        }
     }
     const fn sec(section: usize, path: &'static str) -> Self {
-        Self { path, section: Some(section) }
+        Self {
+            path,
+            section: Some(section),
+        }
     }
 }
 
@@ -658,18 +679,38 @@ impl core::fmt::Display for ConfigError {
             ConfigError::NonFinite { key, value } => {
                 write!(f, "{key} = {value} is not a finite number")
             }
-            ConfigError::OutOfRange { key, value, min, max } => {
-                write!(f, "{key} = {value} is out of range (allowed {min} ..= {max})")
+            ConfigError::OutOfRange {
+                key,
+                value,
+                min,
+                max,
+            } => {
+                write!(
+                    f,
+                    "{key} = {value} is out of range (allowed {min} ..= {max})"
+                )
             }
-            ConfigError::IdNotLessThanOd { section, id_mm, od_mm } => write!(
+            ConfigError::IdNotLessThanOd {
+                section,
+                id_mm,
+                od_mm,
+            } => write!(
                 f,
                 "string.sections[{section}].id_mm = {id_mm} must be smaller than od_mm = {od_mm}"
             ),
-            ConfigError::HoleTooSmall { section, hole_mm, component_mm } => write!(
+            ConfigError::HoleTooSmall {
+                section,
+                hole_mm,
+                component_mm,
+            } => write!(
                 f,
                 "string.sections[{section}]: hole diameter {hole_mm} mm must exceed the component's contact diameter {component_mm} mm"
             ),
-            ConfigError::UnstableNewmark { gamma, beta, beta_min } => write!(
+            ConfigError::UnstableNewmark {
+                gamma,
+                beta,
+                beta_min,
+            } => write!(
                 f,
                 "sim.newmark_beta = {beta} with sim.newmark_gamma = {gamma} is not unconditionally stable (need gamma >= 0.5 and beta >= {beta_min})"
             ),
@@ -677,7 +718,10 @@ impl core::fmt::Display for ConfigError {
                 f,
                 "sim.elements = {elements} is fewer than the {sections} sections (each needs at least one element)"
             ),
-            ConfigError::ElementsMismatch { configured, compiled } => write!(
+            ConfigError::ElementsMismatch {
+                configured,
+                compiled,
+            } => write!(
                 f,
                 "sim.elements = {configured} does not match this kernel's compiled size {compiled}"
             ),
@@ -693,7 +737,10 @@ impl core::fmt::Display for ConfigError {
                 "tool: axial_contact_s + fluid_transit_s + torsional_contact_s = {busy_s} s exceeds the period 1/frequency_hz = {period_s} s"
             ),
             ConfigError::StaticBelowDynamic { mu_s, mu_c } => {
-                write!(f, "bit_rock.mu_s = {mu_s} must not be below bit_rock.mu_c = {mu_c}")
+                write!(
+                    f,
+                    "bit_rock.mu_s = {mu_s} must not be below bit_rock.mu_c = {mu_c}"
+                )
             }
         }
     }
@@ -704,7 +751,12 @@ fn check(key: Key, value: f64, min: f64, max: f64) -> Result<(), ConfigError> {
         return Err(ConfigError::NonFinite { key, value });
     }
     if value < min || value > max {
-        return Err(ConfigError::OutOfRange { key, value, min, max });
+        return Err(ConfigError::OutOfRange {
+            key,
+            value,
+            min,
+            max,
+        });
     }
     Ok(())
 }
@@ -739,15 +791,30 @@ impl Config {
     /// Check every field; the first error found is returned.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let k = Key::top;
-        check(k("well.mud_density_g_cm3"), self.well.mud_density_g_cm3, 0.0, 3.0)?;
+        check(
+            k("well.mud_density_g_cm3"),
+            self.well.mud_density_g_cm3,
+            0.0,
+            3.0,
+        )?;
         if let Some(h) = self.well.hole_diameter_mm {
             check(k("well.hole_diameter_mm"), h, TINY, 2000.0)?;
         }
         let m = &self.material;
-        check(k("material.youngs_modulus_gpa"), m.youngs_modulus_gpa, 1.0, 1000.0)?;
+        check(
+            k("material.youngs_modulus_gpa"),
+            m.youngs_modulus_gpa,
+            1.0,
+            1000.0,
+        )?;
         check(k("material.poisson_ratio"), m.poisson_ratio, 0.0, 0.499)?;
         check(k("material.density_kg_m3"), m.density_kg_m3, 100.0, 30000.0)?;
-        check(k("string.bha_refinement"), self.string.bha_refinement, 1.0, 1000.0)?;
+        check(
+            k("string.bha_refinement"),
+            self.string.bha_refinement,
+            1.0,
+            1000.0,
+        )?;
 
         let secs = &self.string.sections;
         match secs.last() {
@@ -761,41 +828,87 @@ impl Config {
             check(Key::sec(i, "od_mm"), s.od_mm, TINY, 2000.0)?;
             check(Key::sec(i, "id_mm"), s.id_mm, 0.0, 2000.0)?;
             if s.id_mm >= s.od_mm {
-                return Err(ConfigError::IdNotLessThanOd { section: i, id_mm: s.id_mm, od_mm: s.od_mm });
+                return Err(ConfigError::IdNotLessThanOd {
+                    section: i,
+                    id_mm: s.id_mm,
+                    od_mm: s.od_mm,
+                });
             }
             check(Key::sec(i, "length_m"), s.length_m, TINY, 20000.0)?;
-            check(Key::sec(i, "eccentricity_mm"), s.eccentricity_mm, 0.0, 100.0)?;
+            check(
+                Key::sec(i, "eccentricity_mm"),
+                s.eccentricity_mm,
+                0.0,
+                100.0,
+            )?;
             let contact = s.contact_diameter_mm.unwrap_or(s.od_mm);
             check(Key::sec(i, "contact_diameter_mm"), contact, TINY, 2000.0)?;
             if let Some(h) = s.hole_diameter_mm {
                 check(Key::sec(i, "hole_diameter_mm"), h, TINY, 2000.0)?;
             }
             let hole = self.hole_diameter_mm(i);
-            check(k("bit_rock.bit_diameter_mm"), self.bit_rock.bit_diameter_mm, TINY, 2000.0)?;
+            check(
+                k("bit_rock.bit_diameter_mm"),
+                self.bit_rock.bit_diameter_mm,
+                TINY,
+                2000.0,
+            )?;
             // The bit itself is the hole-maker: it is laterally restrained, not a contact node.
             if s.kind != SectionKind::Bit && hole <= contact {
-                return Err(ConfigError::HoleTooSmall { section: i, hole_mm: hole, component_mm: contact });
+                return Err(ConfigError::HoleTooSmall {
+                    section: i,
+                    hole_mm: hole,
+                    component_mm: contact,
+                });
             }
         }
         let total = self.string_length_m();
         check(k("string.sections (total length_m)"), total, 1.0, 20000.0)?;
 
         let o = &self.operation;
-        check(k("operation.surface_rpm"), o.surface_rpm, 0.0, self.input.max_surface_rpm)?;
+        check(
+            k("operation.surface_rpm"),
+            o.surface_rpm,
+            0.0,
+            self.input.max_surface_rpm,
+        )?;
         check(k("operation.wob_kn"), o.wob_kn, 0.0, self.input.max_wob_kn)?;
-        check(k("operation.wob_amplitude_kn"), o.wob_amplitude_kn, 0.0, self.input.max_wob_kn)?;
+        check(
+            k("operation.wob_amplitude_kn"),
+            o.wob_amplitude_kn,
+            0.0,
+            self.input.max_wob_kn,
+        )?;
         check(k("operation.bit_factor"), o.bit_factor as f64, 1.0, 12.0)?;
 
         let b = &self.bit_rock;
         check(k("bit_rock.mu_c"), b.mu_c, 0.0, 2.0)?;
         check(k("bit_rock.mu_s"), b.mu_s, 0.0, 2.0)?;
         if b.mu_s < b.mu_c {
-            return Err(ConfigError::StaticBelowDynamic { mu_s: b.mu_s, mu_c: b.mu_c });
+            return Err(ConfigError::StaticBelowDynamic {
+                mu_s: b.mu_s,
+                mu_c: b.mu_c,
+            });
         }
         check(k("bit_rock.gamma_s_rad"), b.gamma_s_rad, 0.0, 100.0)?;
-        check(k("bit_rock.rock_stiffness_n_m"), b.rock_stiffness_n_m, 1.0e3, 1.0e12)?;
-        check(k("bit_rock.rock_damping_n_s_m"), b.rock_damping_n_s_m, 0.0, 1.0e9)?;
-        check(k("bit_rock.stick_band_rad_s"), b.stick_band_rad_s, 1.0e-9, 1.0)?;
+        check(
+            k("bit_rock.rock_stiffness_n_m"),
+            b.rock_stiffness_n_m,
+            1.0e3,
+            1.0e12,
+        )?;
+        check(
+            k("bit_rock.rock_damping_n_s_m"),
+            b.rock_damping_n_s_m,
+            0.0,
+            1.0e9,
+        )?;
+        check(
+            k("bit_rock.stick_band_rad_s"),
+            b.stick_band_rad_s,
+            1.0e-9,
+            1.0,
+        )?;
 
         let t = &self.tool;
         check(k("tool.axial_force_kn"), t.axial_force_kn, 0.0, 10000.0)?;
@@ -804,27 +917,70 @@ impl Config {
         if t.preset == ToolPreset::Custom {
             check(k("tool.axial_contact_s"), t.axial_contact_s, 0.0, 100.0)?;
             check(k("tool.fluid_transit_s"), t.fluid_transit_s, 0.0, 100.0)?;
-            check(k("tool.torsional_contact_s"), t.torsional_contact_s, 0.0, 100.0)?;
+            check(
+                k("tool.torsional_contact_s"),
+                t.torsional_contact_s,
+                0.0,
+                100.0,
+            )?;
             let busy = t.axial_contact_s + t.fluid_transit_s + t.torsional_contact_s;
             let period = 1.0 / t.frequency_hz;
             if busy > period * (1.0 + 1e-9) {
-                return Err(ConfigError::ToolTimingExceedsPeriod { busy_s: busy, period_s: period });
+                return Err(ConfigError::ToolTimingExceedsPeriod {
+                    busy_s: busy,
+                    period_s: period,
+                });
             }
         }
 
         let d = &self.damping;
-        check(k("damping.rayleigh_alpha_per_s"), d.rayleigh_alpha_per_s, 0.0, 1.0e3)?;
+        check(
+            k("damping.rayleigh_alpha_per_s"),
+            d.rayleigh_alpha_per_s,
+            0.0,
+            1.0e3,
+        )?;
         check(k("damping.rayleigh_beta_s"), d.rayleigh_beta_s, 0.0, 1.0)?;
-        check(k("damping.mud_plastic_viscosity_pa_s"), d.mud_plastic_viscosity_pa_s, 0.0, 10.0)?;
-        check(k("damping.lateral_drag_coefficient"), d.lateral_drag_coefficient, 0.0, 10.0)?;
-        check(k("damping.lateral_drag_ref_speed_m_s"), d.lateral_drag_ref_speed_m_s, 0.0, 100.0)?;
+        check(
+            k("damping.mud_plastic_viscosity_pa_s"),
+            d.mud_plastic_viscosity_pa_s,
+            0.0,
+            10.0,
+        )?;
+        check(
+            k("damping.lateral_drag_coefficient"),
+            d.lateral_drag_coefficient,
+            0.0,
+            10.0,
+        )?;
+        check(
+            k("damping.lateral_drag_ref_speed_m_s"),
+            d.lateral_drag_ref_speed_m_s,
+            0.0,
+            100.0,
+        )?;
 
         let c = &self.contact;
         check(k("contact.friction"), c.friction, 0.0, 2.0)?;
-        check(k("contact.hertz_stiffness_n_m1_5"), c.hertz_stiffness_n_m1_5, 1.0e3, 1.0e15)?;
-        check(k("contact.linear_stiffness_n_m"), c.linear_stiffness_n_m, 1.0e3, 1.0e13)?;
+        check(
+            k("contact.hertz_stiffness_n_m1_5"),
+            c.hertz_stiffness_n_m1_5,
+            1.0e3,
+            1.0e15,
+        )?;
+        check(
+            k("contact.linear_stiffness_n_m"),
+            c.linear_stiffness_n_m,
+            1.0e3,
+            1.0e13,
+        )?;
         check(k("contact.damping_n_s_m"), c.damping_n_s_m, 0.0, 1.0e9)?;
-        check(k("contact.friction_reg_speed_m_s"), c.friction_reg_speed_m_s, 1.0e-9, 10.0)?;
+        check(
+            k("contact.friction_reg_speed_m_s"),
+            c.friction_reg_speed_m_s,
+            1.0e-9,
+            10.0,
+        )?;
 
         let s = &self.sim;
         check(k("sim.dt_s"), s.dt_s, 1.0e-7, 0.1)?;
@@ -833,7 +989,12 @@ impl Config {
         check(k("sim.tolerance"), s.tolerance, 1.0e-15, 1.0)?;
         check(k("sim.output_hz"), s.output_hz, 1.0e-3, 1.0 / s.dt_s)?;
         check(k("sim.spinup_s"), s.spinup_s, 0.0, 1.0e5)?;
-        check(k("sim.severity_window_s"), s.severity_window_s, 10.0 * s.dt_s, 3600.0)?;
+        check(
+            k("sim.severity_window_s"),
+            s.severity_window_s,
+            10.0 * s.dt_s,
+            3600.0,
+        )?;
         check(k("sim.newmark_gamma"), s.newmark_gamma, 0.0, 1.5)?;
         check(k("sim.newmark_beta"), s.newmark_beta, 0.0, 1.5)?;
         let beta_min = 0.25 * (0.5 + s.newmark_gamma) * (0.5 + s.newmark_gamma);
@@ -845,13 +1006,21 @@ impl Config {
             });
         }
         if (s.elements as usize) < secs.len() {
-            return Err(ConfigError::TooFewElements { elements: s.elements, sections: secs.len() });
+            return Err(ConfigError::TooFewElements {
+                elements: s.elements,
+                sections: secs.len(),
+            });
         }
 
         let l = &self.input;
         check(k("input.max_surface_rpm"), l.max_surface_rpm, 1.0, 10000.0)?;
         check(k("input.max_wob_kn"), l.max_wob_kn, 1.0, 1.0e5)?;
-        check(k("input.max_surface_torque_knm"), l.max_surface_torque_knm, 1.0, 1.0e4)?;
+        check(
+            k("input.max_surface_torque_knm"),
+            l.max_surface_torque_knm,
+            1.0,
+            1.0e4,
+        )?;
         check(k("input.max_hook_load_kn"), l.max_hook_load_kn, 1.0, 1.0e6)?;
         Ok(())
     }
@@ -905,11 +1074,16 @@ mod tests {
     fn distinct_errors() {
         let mut c = Config::default();
         c.string.sections[0].id_mm = 150.0;
-        assert!(matches!(c.validate(), Err(ConfigError::IdNotLessThanOd { section: 0, .. })));
+        assert!(matches!(
+            c.validate(),
+            Err(ConfigError::IdNotLessThanOd { section: 0, .. })
+        ));
 
         let mut c = Config::default();
         c.sim.dt_s = 0.0;
-        assert!(matches!(c.validate(), Err(ConfigError::OutOfRange { key, .. }) if key.path == "sim.dt_s"));
+        assert!(
+            matches!(c.validate(), Err(ConfigError::OutOfRange { key, .. }) if key.path == "sim.dt_s")
+        );
 
         let mut c = Config::default();
         c.sim.dt_s = f64::NAN;
@@ -917,18 +1091,29 @@ mod tests {
 
         let mut c = Config::default();
         c.well.hole_diameter_mm = Some(300.0);
-        assert!(matches!(c.validate(), Err(ConfigError::HoleTooSmall { section: 4, .. })));
+        assert!(matches!(
+            c.validate(),
+            Err(ConfigError::HoleTooSmall { section: 4, .. })
+        ));
 
         let mut c = Config::default();
         c.sim.newmark_gamma = 0.6;
-        assert!(matches!(c.validate(), Err(ConfigError::UnstableNewmark { .. })));
+        assert!(matches!(
+            c.validate(),
+            Err(ConfigError::UnstableNewmark { .. })
+        ));
 
         let mut c = Config::default();
         c.sim.elements = 5;
-        assert!(matches!(c.validate(), Err(ConfigError::TooFewElements { .. })));
+        assert!(matches!(
+            c.validate(),
+            Err(ConfigError::TooFewElements { .. })
+        ));
 
         let mut c = Config::default();
         c.string.sections[3].length_m = -1.0;
-        assert!(matches!(c.validate(), Err(ConfigError::OutOfRange { key, .. }) if key.section == Some(3)));
+        assert!(
+            matches!(c.validate(), Err(ConfigError::OutOfRange { key, .. }) if key.section == Some(3))
+        );
     }
 }

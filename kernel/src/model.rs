@@ -1,0 +1,283 @@
+//! Validated configuration → immutable SI model: section properties on the mesh (MODEL.md §1.2,
+//! §9.3), buoyed weight (§1.3), fluid damping coefficients (§1.5), contact walls (§6), probes.
+//!
+//! This is the kernel's one unit-conversion point: every config field is read here through
+//! `drilltwin_shared::units` and nothing downstream sees mm, kN or rpm.
+//!
+//! Indexing: element `e` (0 = top) joins node `e − 1` to node `e`; "node −1" is the wellhead,
+//! whose DOFs are all prescribed (MODEL.md §3.1), so the N free nodes are the lower ends of the N
+//! elements and node N − 1 is the bit.
+
+use core::f64::consts::PI;
+
+use drilltwin_shared::config::{BitAxial, Config, ConfigError, ContactLaw, MassModel, SectionKind};
+use drilltwin_shared::units::{G_CM3, G_STANDARD, GPA, kn_to_n, knm_to_nm, mm_to_m, rpm_to_rad_s};
+
+use crate::bit::{Axial, BitLaw};
+use crate::contact::Wall;
+use crate::mesh::Mesh;
+use crate::tool::Pulses;
+
+/// Per-element section properties, SI.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ElementProps {
+    /// Length, m.
+    pub length: f64,
+    /// EA, N.
+    pub ea: f64,
+    /// GJ, N·m².
+    pub gj: f64,
+    /// EI, N·m².
+    pub ei: f64,
+    /// ρA, kg/m.
+    pub rho_a: f64,
+    /// ρJ, kg·m.
+    pub rho_j: f64,
+    /// Lateral mass per length with internal mud and added mass, kg/m.
+    pub m_lat: f64,
+    /// Buoyed weight per length q = k_b ρ g A, N/m.
+    pub q: f64,
+    /// Couette torsional drag per length, N·m·s/(rad·m).
+    pub c_tors: f64,
+    /// Axial fluid drag per length, N·s/m².
+    pub c_axial: f64,
+    /// Linearised lateral drag per length, N·s/m².
+    pub c_lat: f64,
+    /// Mass eccentricity, m.
+    pub eccentricity: f64,
+    /// Section index.
+    pub section: u8,
+}
+
+/// The immutable model of one twin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model<const N: usize> {
+    /// Element properties, top to bottom.
+    pub elem: [ElementProps; N],
+    /// Measured depth of each free node, m.
+    pub depth: [f64; N],
+    /// Contact wall at each node (`None`: not a contact node, i.e. the bit).
+    pub wall: [Option<Wall>; N],
+    /// Mass consistent (true) or lumped.
+    pub consistent: bool,
+    /// Bit law.
+    pub bit: BitLaw,
+    /// Axial bit model.
+    pub bit_axial: Axial,
+    /// Use the dynamic bit force in the bit torque.
+    pub dynamic_wob: bool,
+    /// WOB harmonic amplitude W_a, N.
+    pub wob_amplitude: f64,
+    /// Bit factor n.
+    pub bit_factor: f64,
+    /// Tool pulses (`None`: conventional BHA, no tool configured).
+    pub tool: Option<Pulses>,
+    /// Node where the tool loads act (the tool's lower end, i.e. the tool/bit connection).
+    pub tool_node: usize,
+    /// Node at the tool's upper end (force-pair reaction), or `None` if it is the wellhead.
+    pub tool_upper_node: Option<usize>,
+    /// Apply the axial pulse as a force pair.
+    pub tool_force_pair: bool,
+    /// Probe: node at the top of the HWDP (`None` = wellhead).
+    pub hwdp_top: Option<usize>,
+    /// Probe: node at the top of the BHA (first collar) (`None` = wellhead).
+    pub bha_top: Option<usize>,
+    /// Rayleigh α on lateral DOFs, 1/s.
+    pub alpha: f64,
+    /// Rayleigh β on the linear stiffness, s.
+    pub beta: f64,
+    /// Default operating point: surface speed, rad/s.
+    pub surface_speed: f64,
+    /// Default operating point: WOB W0, N.
+    pub wob: f64,
+    /// Input plausibility limits (speed rad/s, WOB N, torque N·m, hook load N).
+    pub limits: [f64; 4],
+}
+
+/// Annulus added-mass coefficient C_m = (D_h² + D²)/(D_h² − D²) (MODEL.md §1.2).
+fn added_mass_coefficient(hole: f64, od: f64) -> f64 {
+    (hole * hole + od * od) / (hole * hole - od * od)
+}
+
+impl<const N: usize> Model<N> {
+    /// Build the model from a configuration; validates it first.
+    pub fn new(cfg: &Config) -> Result<Self, ConfigError> {
+        cfg.validate()?;
+        if cfg.sim.elements as usize != N {
+            return Err(ConfigError::ElementsMismatch {
+                configured: cfg.sim.elements,
+                compiled: N,
+            });
+        }
+        let secs = &cfg.string.sections;
+        let mesh =
+            Mesh::build(secs, N, cfg.string.bha_refinement).ok_or(ConfigError::TooFewElements {
+                elements: cfg.sim.elements,
+                sections: secs.len(),
+            })?;
+
+        let e_mod = cfg.material.youngs_modulus_gpa * GPA;
+        let g_mod = e_mod / (2.0 * (1.0 + cfg.material.poisson_ratio));
+        let rho = cfg.material.density_kg_m3;
+        let rho_f = cfg.well.mud_density_g_cm3 * G_CM3;
+        let k_b = 1.0 - rho_f / rho;
+        let mu_p = cfg.damping.mud_plastic_viscosity_pa_s;
+        let c_d = cfg.damping.lateral_drag_coefficient;
+        let v_ref = cfg.damping.lateral_drag_ref_speed_m_s;
+
+        let mut elem = [ElementProps::default(); N];
+        let mut depth = [0.0; N];
+        let mut wall = [None; N];
+        let mut x = 0.0;
+        for (e, props) in elem.iter_mut().enumerate() {
+            let s_idx = mesh.section_of(e).unwrap_or(secs.len() - 1);
+            let s = &secs[s_idx];
+            let od = mm_to_m(s.od_mm);
+            let id = mm_to_m(s.id_mm);
+            let hole = mm_to_m(cfg.hole_diameter_mm(s_idx));
+            let length = s.length_m / mesh.counts[s_idx] as f64;
+            let area = PI / 4.0 * (od * od - id * id);
+            let inertia = PI / 64.0 * (od * od * od * od - id * id * id * id);
+            let polar = 2.0 * inertia;
+            let a_i = PI / 4.0 * id * id;
+            let a_o = PI / 4.0 * od * od;
+            let kind = s.kind;
+            let fluid_drag =
+                !matches!(kind, SectionKind::Stabilizer | SectionKind::Bit) && hole > od;
+            let c_m = if kind == SectionKind::Stabilizer || hole <= od {
+                1.0
+            } else {
+                added_mass_coefficient(hole, od)
+            };
+            let (ro, rh) = (od / 2.0, hole / 2.0);
+            *props = ElementProps {
+                length,
+                ea: e_mod * area,
+                gj: g_mod * polar,
+                ei: e_mod * inertia,
+                rho_a: rho * area,
+                rho_j: rho * polar,
+                m_lat: rho * area + rho_f * a_i + c_m * rho_f * a_o,
+                q: k_b * rho * G_STANDARD * area,
+                c_tors: if fluid_drag {
+                    4.0 * PI * mu_p * ro * ro * rh * rh / (rh * rh - ro * ro)
+                } else {
+                    0.0
+                },
+                c_axial: if fluid_drag {
+                    2.0 * PI * mu_p / libm::log(rh / ro)
+                } else {
+                    0.0
+                },
+                c_lat: 0.5 * rho_f * c_d * od * v_ref,
+                eccentricity: mm_to_m(s.eccentricity_mm),
+                section: s_idx as u8,
+            };
+            x += length;
+            depth[e] = x;
+            if kind != SectionKind::Bit {
+                let contact_d = mm_to_m(s.contact_diameter_mm.unwrap_or(s.od_mm));
+                let (stiffness, hertz) = match cfg.contact.law {
+                    ContactLaw::Hertz => (cfg.contact.hertz_stiffness_n_m1_5, true),
+                    ContactLaw::Linear => (cfg.contact.linear_stiffness_n_m, false),
+                };
+                wall[e] = Some(Wall {
+                    clearance: (hole - contact_d) / 2.0,
+                    radius: contact_d / 2.0,
+                    stiffness,
+                    hertz,
+                    damping: cfg.contact.damping_n_s_m,
+                    friction: cfg.contact.friction,
+                    reg_speed: cfg.contact.friction_reg_speed_m_s,
+                });
+            }
+        }
+
+        // Probes: the node at the top of a section is the lower node of the element above it.
+        let top_node_of = |s: usize| mesh.first_element(s).checked_sub(1);
+        let find = |pred: &dyn Fn(SectionKind) -> bool| secs.iter().position(|s| pred(s.kind));
+        let hwdp_sec = find(&|k| k == SectionKind::Hwdp).or_else(|| find(&|k| k.is_bha()));
+        let bha_sec = find(&|k| {
+            matches!(
+                k,
+                SectionKind::Collar | SectionKind::Stabilizer | SectionKind::Tool
+            )
+        })
+        .or(hwdp_sec);
+        let hwdp_top = hwdp_sec.and_then(top_node_of);
+        let bha_top = bha_sec.and_then(top_node_of);
+
+        // Tool: the last tool section; its lower node carries the loads.
+        let tool_sec = secs.iter().rposition(|s| s.kind == SectionKind::Tool);
+        let (tool, tool_node, tool_upper_node) = match tool_sec {
+            Some(ts) if cfg.tool.enabled => {
+                let last = mesh.first_element(ts) + mesh.counts[ts] as usize - 1;
+                (Some(Pulses::from_config(&cfg.tool)), last, top_node_of(ts))
+            }
+            _ => (None, N.saturating_sub(2), None),
+        };
+
+        let b = &cfg.bit_rock;
+        Ok(Self {
+            elem,
+            depth,
+            wall,
+            consistent: cfg.sim.mass == MassModel::Consistent,
+            bit: BitLaw {
+                mu_c: b.mu_c,
+                mu_s: b.mu_s,
+                gamma: b.gamma_s_rad,
+                radius: mm_to_m(b.bit_diameter_mm) / 2.0,
+                stick_band: b.stick_band_rad_s,
+            },
+            bit_axial: match b.axial_model {
+                BitAxial::RockSpring => Axial::RockSpring {
+                    stiffness: b.rock_stiffness_n_m,
+                    damping: b.rock_damping_n_s_m,
+                },
+                BitAxial::Force => Axial::Force,
+            },
+            dynamic_wob: b.dynamic_wob_in_torque,
+            wob_amplitude: kn_to_n(cfg.operation.wob_amplitude_kn),
+            bit_factor: cfg.operation.bit_factor as f64,
+            tool,
+            tool_node,
+            tool_upper_node,
+            tool_force_pair: cfg.tool.application
+                == drilltwin_shared::config::ToolApplication::ForcePair,
+            hwdp_top,
+            bha_top,
+            alpha: cfg.damping.rayleigh_alpha_per_s,
+            beta: cfg.damping.rayleigh_beta_s,
+            surface_speed: rpm_to_rad_s(cfg.operation.surface_rpm),
+            wob: kn_to_n(cfg.operation.wob_kn),
+            limits: [
+                rpm_to_rad_s(cfg.input.max_surface_rpm),
+                kn_to_n(cfg.input.max_wob_kn),
+                knm_to_nm(cfg.input.max_surface_torque_knm),
+                kn_to_n(cfg.input.max_hook_load_kn),
+            ],
+        })
+    }
+
+    /// Total string length, m.
+    pub fn length(&self) -> f64 {
+        self.depth[N - 1]
+    }
+
+    /// Shortest element length, m (sets the Courant number, MODEL.md §8.3).
+    pub fn shortest_element(&self) -> f64 {
+        self.elem
+            .iter()
+            .map(|e| e.length)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Largest axial Courant number c·Δt/h over the elements for time step `dt`.
+    pub fn courant(&self, dt: f64) -> f64 {
+        self.elem
+            .iter()
+            .map(|e| libm::sqrt(e.ea / e.rho_a) * dt / e.length)
+            .fold(0.0, f64::max)
+    }
+}
