@@ -29,6 +29,16 @@ pub const GPA: f64 = 1.0e9;
 pub const KPA: f64 = 1.0e3;
 /// One psi in pascals.
 pub const PSI: f64 = 6_894.757_293_168;
+/// One bar in pascals.
+pub const BAR: f64 = 1.0e5;
+/// One megapascal in pascals.
+pub const MPA: f64 = 1.0e6;
+/// One pound-force in newtons.
+pub const LBF: f64 = KLBF / 1.0e3;
+/// One foot-pound-force (ft·lbf) in newton-metres.
+pub const FT_LBF: f64 = KFT_LBF / 1.0e3;
+/// One cubic metre per second in m³/s (the SI flow unit; named so flow conversions read alike).
+pub const M3_S: f64 = 1.0;
 /// One g/cm³ in kg/m³.
 pub const G_CM3: f64 = 1.0e3;
 /// One litre per minute in m³/s.
@@ -96,5 +106,9 @@ mod tests {
         assert!((KLBF / KN - 4.448_221_615).abs() < 1e-9);
         assert!((KDN / KN - 10.0).abs() < 1e-12);
         assert!((KFT_LBF / KNM - 1.355_817_948).abs() < 1e-9);
+        // 1 bar = 100 kPa = 14.5038 psi.
+        assert!((BAR / KPA - 100.0).abs() < 1e-12);
+        assert!((BAR / PSI - 14.503_773_773).abs() < 1e-8);
+        assert!((LBF - 4.448_221_615_260_5).abs() < 1e-12);
     }
 }
