@@ -12,6 +12,7 @@
 //! plausible reading.
 
 pub mod units;
+pub mod wits0;
 
 use drilltwin_shared::{Channels, SurfaceSample};
 use units::Quantity;
