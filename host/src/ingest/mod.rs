@@ -11,6 +11,7 @@
 //! and its field set to NaN, so code that ignores the valid bits still cannot mistake it for a
 //! plausible reading.
 
+pub mod csv;
 pub mod units;
 pub mod wits0;
 
