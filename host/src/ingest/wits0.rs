@@ -287,13 +287,14 @@ pub struct Wits0Stats {
     pub lines_header: u64,
     /// `&&` / `!!` lines that opened / closed a frame.
     pub lines_delimiter: u64,
-    /// Data lines of a mapped item with a number that was used.
+    /// Data lines of a mapped item whose number was used (in emitted frames).
     pub items_mapped: u64,
-    /// Data lines of a mapped item with a null sentinel (channel marked invalid).
+    /// Data lines of a mapped item with a null sentinel, channel marked invalid (in emitted
+    /// frames).
     pub values_null: u64,
-    /// Data lines of an unmapped item (ignored).
+    /// Data lines of an unmapped item, ignored (in emitted frames).
     pub items_unmapped: u64,
-    /// Lines dropped because their frame had already exceeded the line limit.
+    /// Well-formed data lines lost with their frame (unterminated, or over the line limit).
     pub lines_discarded: u64,
     /// Malformed: bad item code.
     pub lines_bad_code: u64,
@@ -316,6 +317,18 @@ pub struct Wits0Stats {
 }
 
 impl Wits0Stats {
+    /// Sum of the per-line buckets; equals [`Wits0Stats::lines`] once no frame is open (after
+    /// [`Wits0Parser::finish`], or between frames): every line is accounted for exactly once.
+    pub fn lines_accounted(&self) -> u64 {
+        self.lines_blank
+            + self.lines_header
+            + self.lines_delimiter
+            + self.items_mapped
+            + self.values_null
+            + self.items_unmapped
+            + self.lines_discarded
+            + self.lines_malformed()
+    }
     /// Malformed lines, all kinds.
     pub fn lines_malformed(&self) -> u64 {
         self.lines_bad_code
@@ -446,6 +459,7 @@ impl Wits0Parser {
         if let Some(open) = self.open.take()
             && !open.oversize
         {
+            self.discard(&open.frame);
             self.stats.frames_unterminated += 1;
             let line = self.line_no.saturating_sub(1).max(open.start_line);
             self.report(Wits0Error::UnterminatedFrame {
@@ -463,6 +477,12 @@ impl Wits0Parser {
         } else {
             self.line.extend_from_slice(bytes);
         }
+    }
+
+    /// Account for the well-formed data lines of a frame that will not be emitted.
+    fn discard(&mut self, f: &Frame) {
+        self.stats.lines_discarded +=
+            u64::from(f.items_mapped) + u64::from(f.nulls) + u64::from(f.items_unmapped);
     }
 
     fn report(&mut self, e: Wits0Error) {
@@ -506,6 +526,7 @@ impl Wits0Parser {
             if let Some(open) = self.open.take()
                 && !open.oversize
             {
+                self.discard(&open.frame);
                 self.stats.frames_unterminated += 1;
                 self.report(Wits0Error::UnterminatedFrame {
                     line: line_no,
@@ -536,6 +557,9 @@ impl Wits0Parser {
                         let mut f = open.frame;
                         f.end_line = line_no;
                         self.stats.frames_ok += 1;
+                        self.stats.items_mapped += u64::from(f.items_mapped);
+                        self.stats.values_null += u64::from(f.nulls);
+                        self.stats.items_unmapped += u64::from(f.items_unmapped);
                         if f.bad_lines > 0 {
                             self.stats.frames_with_bad_lines += 1;
                         }
@@ -579,6 +603,8 @@ impl Wits0Parser {
         if open.lines > max_frame_lines {
             open.oversize = true;
             let start = open.start_line;
+            let f = open.frame;
+            self.discard(&f);
             self.stats.frames_oversize += 1;
             self.stats.lines_discarded += 1;
             self.report(Wits0Error::OversizeFrame {
@@ -605,7 +631,6 @@ impl Wits0Parser {
         };
         let Some(&m) = self.cfg.items.get(code) else {
             open.frame.items_unmapped += 1;
-            self.stats.items_unmapped += 1;
             return;
         };
         let value = text[4..].trim_ascii();
@@ -643,12 +668,10 @@ impl Wits0Parser {
         {
             open.frame.nulls += 1;
             open.frame.update.set_null(m.channel);
-            self.stats.values_null += 1;
             return;
         }
         open.frame.items_mapped += 1;
         open.frame.update.set(m.channel, m.unit.to_si(raw));
-        self.stats.items_mapped += 1;
     }
 }
 
@@ -1007,6 +1030,8 @@ mod tests {
         assert_eq!(st.frames_ok, 2);
         assert_eq!(st.frames_with_bad_lines, 1);
         assert_eq!(st.lines, 17);
+        assert_eq!(st.lines_accounted(), st.lines);
+        assert_eq!(st.lines_discarded, 2); // `0120 30` (line 12), `0120 10` (line 17)
 
         // The first frame keeps its good line; its bad channels are invalid, not zero.
         let f = &frames[0];
@@ -1046,7 +1071,8 @@ mod tests {
         assert_eq!(frames.len(), 1);
         assert!(close(value(&frames[0], Channel::SurfaceSpeed), 2.0 * PI));
         assert_eq!(p.stats().frames_oversize, 1);
-        assert_eq!(p.stats().lines_discarded, 2);
+        assert_eq!(p.stats().lines_discarded, 5);
+        assert_eq!(p.stats().lines_accounted(), p.stats().lines);
         assert_eq!(
             p.diagnostics().map(|e| e.to_string()).collect::<Vec<_>>(),
             vec!["line 5: frame opened at line 1 exceeds 3 lines (discarded)"]
@@ -1063,7 +1089,7 @@ mod tests {
             p.feed(b"0120 60\n", &mut out);
         }
         assert!(out.is_empty());
-        assert_eq!(p.stats().lines_discarded, 9_997);
+        assert_eq!(p.stats().lines_discarded, 10_000);
     }
 
     #[test]
@@ -1122,6 +1148,7 @@ mod tests {
         let bytes = stream.as_bytes();
         let (whole, pw) = parse_all(Wits0Config::default(), bytes);
         assert_eq!(whole.len(), 4);
+        assert_eq!(pw.stats().lines_accounted(), pw.stats().lines);
         let diags_whole: Vec<_> = pw.diagnostics().cloned().collect();
 
         // Byte by byte.
