@@ -1078,6 +1078,50 @@ mod tests {
     }
 
     #[test]
+    fn fixture_header_units() {
+        let text = include_str!("../../tests/data/surface_header_units.csv");
+        let (v, st, d) = read(text, CsvOptions::default());
+        assert_eq!(v.len(), 3);
+        assert!(close(v[0].hook_load_n, 152.0 * 9_806.65));
+        assert_eq!(v[1].source_time_s, 1.0);
+        assert!(!v[1].valid.has(Channels::TORQUE));
+        assert!(!v[2].valid.has(Channels::SPEED)); // -999.25 sentinel
+        assert!(!v[2].valid.has(Channels::WOB)); // `bad`
+        assert_eq!(
+            st,
+            CsvStats {
+                rows: 3,
+                rows_ok: 2,
+                rows_bad: 1,
+                cells_null: 2,
+                cells_bad: 1,
+                ..CsvStats::default()
+            }
+        );
+        assert_eq!(d, vec!["line 4, column `WOB (kkgf)`: bad value `bad`"]);
+    }
+
+    #[test]
+    fn fixture_mnemonics_with_mapping_file() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
+        let mapping = CsvMapping::from_path(format!("{dir}/surface_mnemonics.toml")).unwrap();
+        let opts = CsvOptions {
+            mapping: Some(mapping),
+            strict: true,
+            ..CsvOptions::default()
+        };
+        let r = CsvSurfaceReader::from_path(format!("{dir}/surface_mnemonics.csv"), opts).unwrap();
+        let v: Vec<SurfaceSample> = r.map(|s| s.unwrap()).collect();
+        assert_eq!(v.len(), 2);
+        assert!(close(v[0].surface_speed_rad_s, 3.0 * PI));
+        assert!(close(v[0].surface_torque_nm, 15.0 * 1_355.817_948_331_4));
+        assert!(close(v[0].hook_load_n, 300.0 * 4_448.221_615_260_5));
+        assert!(close(v[1].bit_depth_m, 8000.5 * 0.3048));
+        assert!(close(v[1].flow_in_m3_s, 600.0 * 3.785_411_784e-3 / 60.0));
+        assert_eq!(v[1].valid.0, Channels::ALL & !Channels::TOOL);
+    }
+
+    #[test]
     fn datetime_forms() {
         assert!(parse_datetime("2024-03-01T12:00:00.250Z").is_some());
         assert!(parse_datetime("2024-03-01T12:00:00+02:00").is_some());

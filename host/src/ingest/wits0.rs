@@ -1190,6 +1190,35 @@ mod tests {
         }
     }
 
+    /// The fixture file: Pason headers, an unmapped text item, a null and a malformed value.
+    #[test]
+    fn fixture_pason_metric() {
+        let bytes = include_bytes!("../../tests/data/wits0_pason_metric.wits");
+        let mut r = Wits0Reader::new(&bytes[..], Wits0Config::default());
+        let frames: Vec<Frame> = r.by_ref().map(|f| f.unwrap()).collect();
+        assert_eq!(frames.len(), 2);
+        assert_eq!(value(&frames[0], Channel::HookLoad), 1.523e6);
+        assert!(close(value(&frames[0], Channel::SurfaceTorque), 21_500.0));
+        assert_eq!(frames[1].update.get(Channel::HookLoad), ChannelValue::Null);
+        assert_eq!(
+            frames[1].update.get(Channel::SurfaceSpeed),
+            ChannelValue::Null
+        );
+        assert_eq!(value(&frames[1], Channel::Wob), 1.21e5);
+        let st = r.parser().stats();
+        assert_eq!(
+            (
+                st.lines_header,
+                st.items_unmapped,
+                st.values_null,
+                st.lines_non_numeric
+            ),
+            (2, 1, 1, 1)
+        );
+        assert_eq!(st.lines_accounted(), st.lines);
+        assert_eq!(st.lines, 20);
+    }
+
     /// A reader that hands out one byte per `read` call, with an interruption now and then.
     struct Trickle<'a> {
         data: &'a [u8],
