@@ -6,7 +6,11 @@
 //! Nothing about the physics lives here: every run calls `drilltwin_kernel::Twin::step`.
 
 pub mod analysis;
+pub mod cli;
+pub mod config_file;
 pub mod ingest;
 pub mod plot;
 pub mod record;
+pub mod simulate;
 pub mod timeseries;
+pub mod twin_any;

@@ -63,13 +63,10 @@ impl<const N: usize> Twin<N> {
             }
             let x = &mut self.work.scratch_c;
             thomas(d, &self.sys.ax_hat.o, r, None, x, &mut self.work.scratch_d);
-            for i in 0..N {
-                delta[0] = delta[0].max(libm::fabs(x[i] - self.work.ax_x[i]));
-            }
-            self.work.ax_x = *x;
-            // Bit force at the new iterate (exact for the piecewise-linear spring).
+            // Node-local correction of the bit at the new neighbour values, so the accepted state
+            // always agrees with the bit's contact state (exact for the piecewise-linear spring).
             {
-                let bb = self.work.ax_r[b] - self.sys.ax_hat.o[b] * self.work.ax_x[b - 1];
+                let bb = self.work.ax_r[b] - self.sys.ax_hat.o[b] * x[b - 1];
                 let l = self.loads;
                 let (u, f) = bit::solve_axial(
                     self.model.bit_axial,
@@ -81,9 +78,13 @@ impl<const N: usize> Twin<N> {
                     l.harmonic,
                     l.w_applied,
                 );
-                let _ = u;
+                x[b] = u;
                 self.work.bit_force = f;
             }
+            for i in 0..N {
+                delta[0] = delta[0].max(libm::fabs(x[i] - self.work.ax_x[i]));
+            }
+            self.work.ax_x = *x;
 
             // Torsional chain.
             let d = &mut self.work.scratch_a;
@@ -131,12 +132,10 @@ impl<const N: usize> Twin<N> {
             };
             let x = &mut self.work.scratch_c;
             thomas(d, &self.sys.to_hat.o, r, fixed, x, &mut self.work.scratch_d);
-            for i in 0..N {
-                delta[1] = delta[1].max(libm::fabs(x[i] - self.work.to_x[i]));
-            }
-            self.work.to_x = *x;
+            // Node-local stick/slip correction of the bit at the new neighbour values: accepted
+            // twist, torque and stick state always agree, and a changed decision shows in ε.
             {
-                let bb = self.work.to_r[b] - self.sys.to_hat.o[b] * self.work.to_x[b - 1];
+                let bb = self.work.to_r[b] - self.sys.to_hat.o[b] * x[b - 1];
                 let res = bit::solve_torsion(
                     &self.model.bit,
                     &nm,
@@ -147,9 +146,14 @@ impl<const N: usize> Twin<N> {
                     w,
                     self.stuck,
                 );
+                x[b] = res.phi;
                 self.work.bit_torque = res.torque;
                 self.work.bit_stuck = res.stuck;
             }
+            for i in 0..N {
+                delta[1] = delta[1].max(libm::fabs(x[i] - self.work.to_x[i]));
+            }
+            self.work.to_x = *x;
 
             // Lateral chain.
             if self.lateral_live {

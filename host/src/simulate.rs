@@ -1,0 +1,426 @@
+//! `drilltwin simulate`: the paper's case end to end, in-process — one twin per BHA stepped at the
+//! fixed dt with the configured operating point, sampled at `output_hz`, then the time series,
+//! the summary, the paper's figures and the side-by-side table.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use drilltwin_shared::config::Initial;
+use drilltwin_shared::units::{kn_to_n, rpm_to_rad_s};
+use drilltwin_shared::{Config, Health, SurfaceInput};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde::Serialize;
+
+use crate::analysis::{BhaSummary, summarize};
+use crate::config_file::{Bha, bha_variant};
+use crate::plot::{Run, write_paper_figures};
+use crate::timeseries::Row;
+use crate::twin_any::{AnyTwin, TWIN_STACK_BYTES};
+
+/// Run facts of one BHA.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunFacts {
+    /// Elements.
+    pub elements: usize,
+    /// Time step, s.
+    pub dt_s: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated time, s.
+    pub simulated_s: f64,
+    /// Wall-clock time of the stepping loop, s.
+    pub wall_time_s: f64,
+    /// Simulated seconds per wall second.
+    pub real_time_factor: f64,
+    /// Largest sweeps/iterations in a step.
+    pub max_sweeps: u32,
+    /// Median sweeps/iterations per step.
+    pub median_sweeps: u32,
+    /// Steps that hit the sweep bound unconverged.
+    pub unconverged_steps: u64,
+    /// Largest axial Courant number of the mesh.
+    pub courant: f64,
+    /// Twin size in memory, bytes.
+    pub twin_bytes: usize,
+    /// Solver.
+    pub solver: String,
+}
+
+/// One BHA's result.
+#[derive(Debug, Clone)]
+pub struct BhaRun {
+    /// Which BHA.
+    pub bha: Bha,
+    /// Output samples.
+    pub rows: Vec<Row>,
+    /// Run facts.
+    pub facts: RunFacts,
+    /// Paper metrics.
+    pub summary: BhaSummary,
+}
+
+/// Options of one `simulate` invocation (already merged with the config).
+#[derive(Debug, Clone)]
+pub struct SimulateOptions {
+    /// BHAs to run.
+    pub bhas: Vec<Bha>,
+    /// Output folder.
+    pub out: PathBuf,
+    /// No progress bar.
+    pub quiet: bool,
+    /// Skip the PNG figures.
+    pub no_plots: bool,
+}
+
+/// Step one BHA's twin through `cfg.sim.duration_s`.
+pub fn run_bha(cfg: &Config, bha: Bha, bar: &ProgressBar) -> anyhow::Result<BhaRun> {
+    let mut twin = AnyTwin::new(cfg).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let dt = twin.dt();
+    let steps = (cfg.sim.duration_s / dt).round() as u64;
+    let every = ((1.0 / (cfg.sim.output_hz * dt)).round() as u64).max(1);
+    let omega = rpm_to_rad_s(cfg.operation.surface_rpm);
+    let w0 = kn_to_n(cfg.operation.wob_kn);
+    let spin = cfg.sim.spinup_s;
+    let ramp = matches!(cfg.sim.initial, Initial::Rest) && spin > 0.0;
+    let tool_on = bha == Bha::Composite;
+    let mut rows = Vec::with_capacity((steps / every + 2) as usize);
+    rows.push(Row::from_estimate(&twin.estimate()));
+    let mut hist = vec![0u64; cfg.sim.max_sweeps as usize + 1];
+    let mut unconverged = 0u64;
+    bar.set_length(steps);
+    let t0 = Instant::now();
+    let mut last_draw = Instant::now();
+    for k in 1..=steps {
+        let t = k as f64 * dt;
+        let speed = if ramp {
+            omega * (t / spin).min(1.0)
+        } else {
+            omega
+        };
+        let e = twin.step(&SurfaceInput::new(t, speed, w0, tool_on));
+        let slot = (e.sweeps as usize).min(hist.len() - 1);
+        hist[slot] += 1;
+        if e.health.has(Health::NOT_CONVERGED) {
+            unconverged += 1;
+        }
+        if k % every == 0 {
+            rows.push(Row::from_estimate(&e));
+        }
+        if k % 2048 == 0 && last_draw.elapsed().as_millis() >= 100 {
+            last_draw = Instant::now();
+            let wall = t0.elapsed().as_secs_f64();
+            bar.set_position(k);
+            bar.set_message(format!(
+                "{t:7.2}/{:.1} s simulated, RTF {:5.2}",
+                cfg.sim.duration_s,
+                t / wall.max(1e-9)
+            ));
+        }
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    bar.finish_with_message(format!(
+        "{:.1} s simulated in {wall:.1} s",
+        steps as f64 * dt
+    ));
+    let total: u64 = hist.iter().sum();
+    let median = {
+        let mut acc = 0;
+        hist.iter().position(|&c| {
+            acc += c;
+            acc * 2 >= total
+        })
+    };
+    let facts = RunFacts {
+        elements: twin.elements(),
+        dt_s: dt,
+        steps,
+        simulated_s: steps as f64 * dt,
+        wall_time_s: wall,
+        real_time_factor: steps as f64 * dt / wall.max(1e-12),
+        max_sweeps: hist.iter().rposition(|&c| c > 0).unwrap_or(0) as u32,
+        median_sweeps: median.unwrap_or(0) as u32,
+        unconverged_steps: unconverged,
+        courant: twin.courant(),
+        twin_bytes: twin.size_bytes(),
+        solver: format!("{:?}", cfg.sim.solver),
+    };
+    let summary = summarize(&rows, 0.0);
+    Ok(BhaRun {
+        bha,
+        rows,
+        facts,
+        summary,
+    })
+}
+
+/// The paper's reported numbers (its text; MODEL.md §10).
+pub mod paper {
+    /// Conventional: bit speed 0 – 244.2 rpm.
+    pub const CONV_BIT_RPM: (f64, f64) = (0.0, 244.2);
+    /// Conventional bit axial force, kN.
+    pub const CONV_WOB_KN: (f64, f64) = (139.2, 146.5);
+    /// Composite bit axial force, kN.
+    pub const COMP_WOB_KN: (f64, f64) = (170.0, 200.9);
+    /// Conventional wellhead torque, kN·m.
+    pub const CONV_SURF_TORQUE_KNM: (f64, f64) = (11.3, 25.5);
+    /// Composite wellhead torque, kN·m.
+    pub const COMP_SURF_TORQUE_KNM: (f64, f64) = (14.8, 15.6);
+    /// Bit torque "amplitude", kN·m (conventional, composite).
+    pub const BIT_TORQUE_AMPLITUDE_KNM: (f64, f64) = (11.9, 4.9);
+    /// First stick, conventional, s.
+    pub const CONV_FIRST_STICK_S: f64 = 23.0;
+}
+
+fn range(r: (f64, f64)) -> String {
+    format!("{:.1} – {:.1}", r.0, r.1)
+}
+
+/// The side-by-side table: metric | paper conventional | drilltwin conventional | paper composite |
+/// drilltwin composite.
+pub fn table(runs: &[BhaRun]) -> String {
+    let find = |b: Bha| runs.iter().find(|r| r.bha == b).map(|r| &r.summary);
+    let conv = find(Bha::Conventional);
+    let comp = find(Bha::Composite);
+    let f = |s: Option<&BhaSummary>, g: &dyn Fn(&BhaSummary) -> String| {
+        s.map(g).unwrap_or_else(|| "(not run)".into())
+    };
+    let mut lines: Vec<[String; 5]> = Vec::new();
+    let mut add = |m: &str, pc: String, dc: String, pk: String, dk: String| {
+        lines.push([m.into(), pc, dc, pk, dk])
+    };
+    add(
+        "bit speed min – max, rpm",
+        range(paper::CONV_BIT_RPM),
+        f(conv, &|s| range((s.bit_rpm_min, s.bit_rpm_max))),
+        "≈ wellhead, settles".into(),
+        f(comp, &|s| range((s.bit_rpm_min, s.bit_rpm_max))),
+    );
+    add(
+        "bit speed mean, rpm",
+        "–".into(),
+        f(conv, &|s| format!("{:.1}", s.bit_rpm_mean)),
+        "–".into(),
+        f(comp, &|s| format!("{:.1}", s.bit_rpm_mean)),
+    );
+    add(
+        "bit axial force min – max, kN",
+        range(paper::CONV_WOB_KN),
+        f(conv, &|s| range((s.wob_min_kn, s.wob_max_kn))),
+        range(paper::COMP_WOB_KN),
+        f(comp, &|s| range((s.wob_min_kn, s.wob_max_kn))),
+    );
+    add(
+        "wellhead torque min – max, kN·m",
+        range(paper::CONV_SURF_TORQUE_KNM),
+        f(conv, &|s| {
+            range((s.surface_torque_min_knm, s.surface_torque_max_knm))
+        }),
+        range(paper::COMP_SURF_TORQUE_KNM),
+        f(comp, &|s| {
+            range((s.surface_torque_min_knm, s.surface_torque_max_knm))
+        }),
+    );
+    add(
+        "bit torque amplitude (max−min)/2 [p-p], kN·m",
+        format!("{:.1}", paper::BIT_TORQUE_AMPLITUDE_KNM.0),
+        f(conv, &|s| {
+            format!(
+                "{:.2} [{:.2}]",
+                s.bit_torque_amplitude_knm, s.bit_torque_peak_to_peak_knm
+            )
+        }),
+        format!("{:.1}", paper::BIT_TORQUE_AMPLITUDE_KNM.1),
+        f(comp, &|s| {
+            format!(
+                "{:.2} [{:.2}]",
+                s.bit_torque_amplitude_knm, s.bit_torque_peak_to_peak_knm
+            )
+        }),
+    );
+    let first = |s: &BhaSummary| {
+        s.first_stick_time_s
+            .map(|t| format!("{t:.1}"))
+            .unwrap_or_else(|| "never".into())
+    };
+    add(
+        "first stick after spin-up, s",
+        format!("≈ {:.0}", paper::CONV_FIRST_STICK_S),
+        f(conv, &first),
+        "never".into(),
+        f(comp, &first),
+    );
+    add(
+        "stick time fraction",
+        "> 0".into(),
+        f(conv, &|s| format!("{:.3}", s.stick_time_fraction)),
+        "0 (stick–slip gone)".into(),
+        f(comp, &|s| format!("{:.3}", s.stick_time_fraction)),
+    );
+    add(
+        "stick–slip severity (max−min)/(2·mean)",
+        "≈ 1.0".into(),
+        f(conv, &|s| format!("{:.2}", s.stick_slip_severity)),
+        "→ 0".into(),
+        f(comp, &|s| format!("{:.2}", s.stick_slip_severity)),
+    );
+    let period = |s: &BhaSummary| {
+        s.stick_slip_period_s
+            .map(|p| format!("{p:.2}"))
+            .unwrap_or_else(|| "–".into())
+    };
+    add(
+        "stick–slip period, s",
+        "–".into(),
+        f(conv, &period),
+        "–".into(),
+        f(comp, &period),
+    );
+    let peaks = |v: &[crate::analysis::FrequencyPeak]| {
+        v.iter()
+            .take(3)
+            .map(|p| format!("{:.2}", p.freq_hz))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    add(
+        "bit force dominant frequencies, Hz",
+        "low".into(),
+        f(conv, &|s| peaks(&s.wob_spectrum_peaks_kn)),
+        "10 + harmonics".into(),
+        f(comp, &|s| peaks(&s.wob_spectrum_peaks_kn)),
+    );
+    add(
+        "bit speed dominant frequencies, Hz",
+        "low".into(),
+        f(conv, &|s| peaks(&s.bit_rpm_spectrum_peaks_rpm)),
+        "10 + harmonics".into(),
+        f(comp, &|s| peaks(&s.bit_rpm_spectrum_peaks_rpm)),
+    );
+    let header = [
+        "metric",
+        "paper conventional",
+        "drilltwin conventional",
+        "paper composite",
+        "drilltwin composite",
+    ];
+    let mut w = [0usize; 5];
+    for row in lines
+        .iter()
+        .map(|l| l.each_ref().map(|s| s.as_str()))
+        .chain(std::iter::once(header))
+    {
+        for (i, c) in row.iter().enumerate() {
+            w[i] = w[i].max(c.chars().count());
+        }
+    }
+    let fmt_row = |cells: [&str; 5]| {
+        let mut s = String::from("|");
+        for (i, c) in cells.iter().enumerate() {
+            s.push_str(&format!(" {}{} |", c, " ".repeat(w[i] - c.chars().count())));
+        }
+        s
+    };
+    let mut out = fmt_row(header);
+    out.push('\n');
+    out.push_str(&fmt_row(
+        w.map(|n| "-".repeat(n)).each_ref().map(|s| s.as_str()),
+    ));
+    for l in &lines {
+        out.push('\n');
+        out.push_str(&fmt_row(l.each_ref().map(|s| s.as_str())));
+    }
+    out
+}
+
+#[derive(Serialize)]
+struct SummaryFile<'a> {
+    tool_version: &'static str,
+    config_origin: &'a str,
+    config_hash: String,
+    bha: serde_json::Map<String, serde_json::Value>,
+}
+
+/// Write `DIR/<bha>/timeseries.csv`.
+pub fn write_timeseries(dir: &Path, rows: &[Row]) -> anyhow::Result<PathBuf> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let path = dir.join("timeseries.csv");
+    let mut w = csv::Writer::from_path(&path)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.flush()?;
+    Ok(path)
+}
+
+/// Run the simulation for every requested BHA (in parallel threads) and write all outputs.
+pub fn simulate(cfg: &Config, origin: &str, opts: &SimulateOptions) -> anyhow::Result<Vec<BhaRun>> {
+    let mut variants = Vec::new();
+    for &b in &opts.bhas {
+        variants.push((b, bha_variant(cfg, b, origin)?));
+    }
+    let multi = MultiProgress::with_draw_target(if opts.quiet {
+        ProgressDrawTarget::hidden()
+    } else {
+        ProgressDrawTarget::stderr()
+    });
+    let style = ProgressStyle::with_template("{prefix:>12} [{bar:30}] {msg}  ETA {eta}")
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> ");
+    let mut handles = Vec::new();
+    for (b, c) in variants {
+        let bar = multi.add(ProgressBar::new(1));
+        bar.set_style(style.clone());
+        bar.set_prefix(b.name());
+        let h = std::thread::Builder::new()
+            .name(format!("simulate-{}", b.name()))
+            .stack_size(TWIN_STACK_BYTES)
+            .spawn(move || run_bha(&c, b, &bar))
+            .context("cannot spawn simulation thread")?;
+        handles.push(h);
+    }
+    let mut runs = Vec::new();
+    for h in handles {
+        runs.push(
+            h.join()
+                .map_err(|_| anyhow::anyhow!("simulation thread panicked"))??,
+        );
+    }
+    std::fs::create_dir_all(&opts.out)
+        .with_context(|| format!("cannot create {}", opts.out.display()))?;
+    for r in &runs {
+        write_timeseries(&opts.out.join(r.bha.name()), &r.rows)?;
+    }
+    let mut bha = serde_json::Map::new();
+    for r in &runs {
+        bha.insert(
+            r.bha.name().into(),
+            serde_json::json!({ "summary": r.summary, "run": r.facts }),
+        );
+    }
+    let file = SummaryFile {
+        tool_version: env!("CARGO_PKG_VERSION"),
+        config_origin: origin,
+        config_hash: cfg
+            .hash64()
+            .map(|h| format!("{h:016x}"))
+            .unwrap_or_default(),
+        bha,
+    };
+    let mut f = std::fs::File::create(opts.out.join("summary.json"))
+        .context("cannot write summary.json")?;
+    f.write_all(serde_json::to_string_pretty(&file)?.as_bytes())?;
+    if !opts.no_plots {
+        let plot_runs: Vec<Run<'_>> = runs
+            .iter()
+            .map(|r| Run {
+                label: r.bha.name(),
+                rows: &r.rows,
+            })
+            .collect();
+        write_paper_figures(&opts.out, &plot_runs)?;
+    }
+    Ok(runs)
+}
