@@ -6,6 +6,14 @@
 
 use serde::{Deserialize, Serialize};
 
+#[cfg(feature = "iceoryx2")]
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+// The derive expands to an unqualified `ZeroCopySend::...`, so the trait must be in scope.
+#[cfg(feature = "iceoryx2")]
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
+
+use crate::config::CONFIG_BLOB_MAX;
+
 /// Per-channel validity bits (which fields of a sample/input carry a real measurement).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[repr(transparent)]
@@ -41,6 +49,11 @@ impl Channels {
 
 /// What the kernel consumes each fixed step: the surface state at the step's end time.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(
+    feature = "iceoryx2",
+    derive(ZeroCopySend),
+    type_name("drilltwin.SurfaceInput.v1")
+)]
 #[repr(C)]
 pub struct SurfaceInput {
     /// Rig time of this input, s.
@@ -115,6 +128,11 @@ impl Health {
 
 /// The twin's estimate after one step (SI units).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(
+    feature = "iceoryx2",
+    derive(ZeroCopySend),
+    type_name("drilltwin.Estimate.v1")
+)]
 #[repr(C)]
 pub struct Estimate {
     /// Twin time at the end of the step, s.
@@ -163,6 +181,11 @@ pub struct Estimate {
 
 /// A surface sample as ingested by the host (one row of a rig feed), in SI units.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(
+    feature = "iceoryx2",
+    derive(ZeroCopySend),
+    type_name("drilltwin.SurfaceSample.v1")
+)]
 #[repr(C)]
 pub struct SurfaceSample {
     /// Sequence number assigned by the host, from 0, no gaps.
@@ -189,4 +212,168 @@ pub struct SurfaceSample {
     pub tool_on: u8,
     /// Explicit padding.
     pub _pad: [u8; 3],
+}
+
+// SAFETY: `Channels` and `Health` are `#[repr(transparent)]` over a `u32`: no pointers, no
+// padding, every bit pattern valid, so they can live in shared memory like the `u32` itself.
+// (The derive insists on `repr(C)`, which these newtypes deliberately are not.)
+#[cfg(feature = "iceoryx2")]
+unsafe impl ZeroCopySend for Channels {}
+#[cfg(feature = "iceoryx2")]
+unsafe impl ZeroCopySend for Health {}
+
+/// Kernel runner → host: one published estimate with its accounting.
+///
+/// Sequence numbers are per runner instance and session: `seq` counts published estimates from
+/// 0 without gaps, so the host detects lost estimates by a jump in `seq`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(
+    feature = "iceoryx2",
+    derive(ZeroCopySend),
+    type_name("drilltwin.EstimateMsg.v1")
+)]
+#[repr(C)]
+pub struct EstimateMsg {
+    /// Estimate sequence number, from 0, no gaps on the sending side.
+    pub seq: u64,
+    /// `seq` of the newest [`SurfaceSample`] that went into this step.
+    pub input_seq: u64,
+    /// The host session this estimate belongs to (see [`ConfigMsg::session`]).
+    pub session: u64,
+    /// [`crate::config::fnv1a64`] of the configuration blob the stepper was built from.
+    pub config_hash: u64,
+    /// Step index within the session, from 1.
+    pub step: u64,
+    /// Wall time of this step's `step()` call, ns.
+    pub step_time_ns: u64,
+    /// Samples consumed so far in this session (including the one in `input_seq`).
+    pub consumed: u64,
+    /// Samples missing so far in this session (gaps in the received `seq`).
+    pub dropped: u64,
+    /// The twin's output.
+    pub estimate: Estimate,
+}
+
+/// Who sent a [`Heartbeat`].
+pub mod role {
+    /// The kernel runner.
+    pub const KERNEL: u32 = 1;
+    /// The host.
+    pub const HOST: u32 = 2;
+}
+
+/// The sender's state in a [`Heartbeat`] (`u32` on the wire: unknown values must be tolerated).
+pub mod peer_state {
+    /// Runner: up, no host session accepted yet (or the last one ended).
+    pub const WAITING: u32 = 1;
+    /// Runner: stepping for `session`. Host: streaming `session`.
+    pub const RUNNING: u32 = 2;
+    /// Runner: the configuration of `session` was rejected; nothing will be stepped for it.
+    pub const CONFIG_REJECTED: u32 = 3;
+    /// Host: every sample of `session` has been sent and accounted for; the session is over.
+    pub const FINISHED: u32 = 4;
+    /// Either side: shutting down (Ctrl-C, SIGTERM, stop requested).
+    pub const STOPPING: u32 = 5;
+}
+
+/// Liveness and accounting, published periodically by both sides (and by the runner whenever
+/// its input acknowledgement moves, which is what the host's back-pressure window runs on).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "iceoryx2",
+    derive(ZeroCopySend),
+    type_name("drilltwin.Heartbeat.v1")
+)]
+#[repr(C)]
+pub struct Heartbeat {
+    /// Heartbeat sequence number of this sender, from 0.
+    pub seq: u64,
+    /// Sender's monotonic clock, ns since it started.
+    pub t_ns: u64,
+    /// Random id of the sending process instance (changes on every restart).
+    pub instance: u64,
+    /// Session served (runner) or owned (host); 0 = none.
+    pub session: u64,
+    /// Hash of the configuration in use (0 = none).
+    pub config_hash: u64,
+    /// Runner: every sample with `seq < ack_next_seq` has been taken out of the input buffer
+    /// (consumed or counted as dropped). Host: next expected estimate `seq`.
+    pub ack_next_seq: u64,
+    /// Runner: samples consumed in this session. Host: samples published.
+    pub consumed: u64,
+    /// Runner: samples missing (seq gaps) in this session. Host: estimates missing.
+    pub dropped: u64,
+    /// Runner: steps taken in this session. Host: 0.
+    pub steps: u64,
+    /// Runner: estimates published in this session. Host: estimates received.
+    pub estimates: u64,
+    /// One of [`peer_state`].
+    pub state: u32,
+    /// One of [`role`].
+    pub role: u32,
+}
+
+/// Host → runner: the configuration, once per session, as a postcard blob.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "iceoryx2",
+    derive(ZeroCopySend),
+    type_name("drilltwin.ConfigMsg.v1")
+)]
+#[repr(C)]
+pub struct ConfigMsg {
+    /// Host session id (random, non-zero); a new value means a new host session.
+    pub session: u64,
+    /// [`crate::config::fnv1a64`] of `blob[..len]`.
+    pub hash: u64,
+    /// Valid bytes in `blob`.
+    pub len: u32,
+    /// Explicit padding.
+    pub _pad: u32,
+    /// The postcard-encoded [`crate::Config`] (or any blob the runner's stepper factory takes).
+    pub blob: [u8; CONFIG_BLOB_MAX],
+}
+
+impl ConfigMsg {
+    /// A message carrying `blob`; `None` if it exceeds [`CONFIG_BLOB_MAX`].
+    pub fn new(session: u64, blob: &[u8]) -> Option<Self> {
+        if blob.len() > CONFIG_BLOB_MAX {
+            return None;
+        }
+        let mut m = Self {
+            session,
+            hash: crate::config::fnv1a64(blob),
+            len: blob.len() as u32,
+            _pad: 0,
+            blob: [0; CONFIG_BLOB_MAX],
+        };
+        m.blob[..blob.len()].copy_from_slice(blob);
+        Some(m)
+    }
+
+    /// The valid part of the blob (empty if `len` is corrupt).
+    pub fn bytes(&self) -> &[u8] {
+        self.blob.get(..self.len as usize).unwrap_or(&[])
+    }
+
+    /// Does `hash` match the bytes?
+    pub fn is_intact(&self) -> bool {
+        (self.len as usize) <= CONFIG_BLOB_MAX && crate::config::fnv1a64(self.bytes()) == self.hash
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn config_msg_round_trip() {
+        let m = ConfigMsg::new(7, b"hello").unwrap();
+        assert_eq!(m.bytes(), b"hello");
+        assert!(m.is_intact());
+        assert!(ConfigMsg::new(1, &[0u8; CONFIG_BLOB_MAX + 1]).is_none());
+        let mut bad = m;
+        bad.blob[0] ^= 1;
+        assert!(!bad.is_intact());
+    }
 }
