@@ -7,6 +7,9 @@
 
 pub mod analysis;
 pub mod ingest;
+pub mod ipc;
+pub mod live;
 pub mod plot;
 pub mod record;
+pub mod runner;
 pub mod timeseries;

@@ -326,6 +326,10 @@ pub struct ConfigMsg {
     pub session: u64,
     /// [`crate::config::fnv1a64`] of `blob[..len]`.
     pub hash: u64,
+    /// The first sample `seq` the host will (re)send to the runner that accepts this message:
+    /// 0 for a new session, the first unacknowledged seq when a restarted runner takes over.
+    /// Missing seqs are counted as dropped from here.
+    pub first_seq: u64,
     /// Valid bytes in `blob`.
     pub len: u32,
     /// Explicit padding.
@@ -343,6 +347,7 @@ impl ConfigMsg {
         let mut m = Self {
             session,
             hash: crate::config::fnv1a64(blob),
+            first_seq: 0,
             len: blob.len() as u32,
             _pad: 0,
             blob: [0; CONFIG_BLOB_MAX],

@@ -1,0 +1,1003 @@
+//! The kernel-side loop (`drilltwin kernel`): receive the configuration and surface samples over
+//! iceoryx2, step the twin at its fixed `dt` on **rig time**, publish estimates and heartbeats.
+//!
+//! # Rig-time stepping ([`Resampler`])
+//! The twin's clock runs on the grid `t_k = t_0 + k·dt`, anchored at the first sample's source
+//! time stamp. When a sample with time `T_n` arrives, the runner takes every step whose end time
+//! lies in `(T_{n-1}, T_n]`, so the twin always catches up to the newest sample and never runs
+//! ahead of the data (no wall-clock pacing; 1 Hz and 100 Hz feeds use the same `dt`). The input
+//! of a step ending at `t` is, per [`Interpolation`]:
+//! * `Hold`: sample `n-1` (zero-order hold), except that a step ending exactly at `T_n` uses
+//!   sample `n`;
+//! * `Linear`: the straight line between samples `n-1` and `n` for every numeric channel valid in
+//!   both; validity bits and the tool flag are held as above.
+//!
+//! Samples with a non-finite or backwards time stamp are rejected (counted). A forward jump of
+//! more than `max_gap` re-anchors the grid at the new sample instead of stepping through the gap.
+//!
+//! # Accounting
+//! Each session counts the samples it consumed, the gaps in the received `seq` (`dropped`:
+//! a sample the host published that never arrived), rejected and duplicate samples. Every
+//! [`EstimateMsg`] carries the running totals and the newest consumed `input_seq`; the heartbeat
+//! carries `ack_next_seq`, the host's back-pressure credit (see [`crate::live`]).
+//!
+//! # Sessions and liveness
+//! A host session starts with a [`ConfigMsg`]; the runner builds a fresh stepper from its blob
+//! through the [`StepperFactory`] and stamps `fnv1a64(blob)` on every estimate. The session ends
+//! when the host says so (finished / stopping), when another host's configuration arrives, or when
+//! the host's heartbeat has been silent for the peer timeout (host killed). The runner itself keeps
+//! running and serves the next host.
+
+use std::collections::HashSet;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use drilltwin_shared::wire::{
+    Channels, ConfigMsg, Estimate, EstimateMsg, Heartbeat, SurfaceInput, SurfaceSample, peer_state,
+    role,
+};
+use thiserror::Error;
+
+use crate::ipc::{
+    self, CleanupReport, Clock, Idler, IpcError, IpcOptions, KernelPorts, WaitStrategy,
+};
+
+/// One fixed step of a twin: the interface between the IPC runner and the physics.
+pub trait Stepper {
+    /// The fixed step, s.
+    fn dt_s(&self) -> f64;
+    /// Advance one step with the surface state at the step's end time.
+    fn step(&mut self, input: &SurfaceInput) -> Estimate;
+}
+
+/// Builds a fresh [`Stepper`] from a host's configuration blob (a postcard [`drilltwin_shared::Config`]).
+/// Called once per host session; an `Err` rejects the session with that reason.
+pub trait StepperFactory {
+    /// Build a stepper for `cfg_blob`.
+    fn build(&mut self, cfg_blob: &[u8]) -> Result<Box<dyn Stepper>, String>;
+}
+
+impl<F> StepperFactory for F
+where
+    F: FnMut(&[u8]) -> Result<Box<dyn Stepper>, String>,
+{
+    fn build(&mut self, cfg_blob: &[u8]) -> Result<Box<dyn Stepper>, String> {
+        self(cfg_blob)
+    }
+}
+
+/// A deterministic stand-in for the twin: the bit speed follows the surface speed through a
+/// first-order lag `τ`, the bit torque is `μ·WOB`, optionally with a busy-wait per step to
+/// emulate a slow kernel. Used by the tests and by [`crate::live::measure_round_trip`].
+#[derive(Debug, Clone)]
+pub struct LagStepper {
+    dt_s: f64,
+    tau_s: f64,
+    bit_speed_rad_s: f64,
+    steps: u64,
+    work: Duration,
+}
+
+impl LagStepper {
+    /// A lag with time constant `tau_s` at step `dt_s`.
+    pub fn new(dt_s: f64, tau_s: f64) -> Self {
+        Self {
+            dt_s,
+            tau_s,
+            bit_speed_rad_s: 0.0,
+            steps: 0,
+            work: Duration::ZERO,
+        }
+    }
+    /// Busy-wait this long in every step (a slow kernel).
+    pub fn with_work(mut self, work: Duration) -> Self {
+        self.work = work;
+        self
+    }
+}
+
+impl Stepper for LagStepper {
+    fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+    fn step(&mut self, u: &SurfaceInput) -> Estimate {
+        if !self.work.is_zero() {
+            let t0 = Instant::now();
+            while t0.elapsed() < self.work {
+                std::hint::spin_loop();
+            }
+        }
+        self.steps += 1;
+        let a = self.dt_s / (self.tau_s + self.dt_s);
+        self.bit_speed_rad_s += a * (u.surface_speed_rad_s - self.bit_speed_rad_s);
+        Estimate {
+            time_s: self.steps as f64 * self.dt_s,
+            input_time_s: u.time_s,
+            surface_speed_rad_s: u.surface_speed_rad_s,
+            bit_speed_rad_s: self.bit_speed_rad_s,
+            bit_torque_nm: 0.02 * u.wob_setpoint_n,
+            bit_force_n: u.wob_setpoint_n,
+            surface_torque_nm: u.surface_torque_nm,
+            hook_load_n: u.hook_load_n,
+            stuck: u.tool_on,
+            ..Estimate::default()
+        }
+    }
+}
+
+/// How the input is formed between two samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Interpolation {
+    /// Zero-order hold of the previous sample.
+    Hold,
+    /// Linear between the previous and the newest sample.
+    #[default]
+    Linear,
+}
+
+/// Counters of a [`Resampler`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ResampleStats {
+    /// Samples accepted.
+    pub accepted: u64,
+    /// Samples rejected (non-finite or backwards time).
+    pub rejected: u64,
+    /// Grid re-anchors after a gap longer than `max_gap`.
+    pub resyncs: u64,
+    /// Inputs produced (= steps).
+    pub steps: u64,
+}
+
+/// Turns irregular surface samples into one [`SurfaceInput`] per fixed step on rig time (see the
+/// module docs). Pure and deterministic: the tests use it to compute the reference run.
+#[derive(Debug, Clone)]
+pub struct Resampler {
+    dt_s: f64,
+    interp: Interpolation,
+    max_gap_s: f64,
+    prev: Option<SurfaceSample>,
+    anchor_s: f64,
+    k: u64,
+    stats: ResampleStats,
+}
+
+const CH_MASK: u32 =
+    Channels::SPEED | Channels::WOB | Channels::TORQUE | Channels::HOOK_LOAD | Channels::TOOL;
+
+impl Resampler {
+    /// A resampler for step `dt_s`; gaps longer than `max_gap_s` re-anchor the grid.
+    pub fn new(dt_s: f64, interp: Interpolation, max_gap_s: f64) -> Self {
+        Self {
+            dt_s,
+            interp,
+            max_gap_s,
+            prev: None,
+            anchor_s: 0.0,
+            k: 0,
+            stats: ResampleStats::default(),
+        }
+    }
+
+    /// Twin time (end of the last step), s; `None` before the first sample.
+    pub fn time_s(&self) -> Option<f64> {
+        self.prev.map(|_| self.anchor_s + self.k as f64 * self.dt_s)
+    }
+
+    /// Counters so far.
+    pub fn stats(&self) -> ResampleStats {
+        self.stats
+    }
+
+    /// Feed one sample; appends the inputs of every step it completes to `out` (not cleared).
+    /// Returns false if the sample was rejected.
+    pub fn push(&mut self, s: &SurfaceSample, out: &mut Vec<SurfaceInput>) -> bool {
+        let t = s.source_time_s;
+        if !t.is_finite() {
+            self.stats.rejected += 1;
+            return false;
+        }
+        let Some(prev) = self.prev else {
+            self.anchor_s = t;
+            self.k = 0;
+            self.prev = Some(*s);
+            self.stats.accepted += 1;
+            return true;
+        };
+        if t < prev.source_time_s {
+            self.stats.rejected += 1;
+            return false;
+        }
+        self.stats.accepted += 1;
+        let now = self.anchor_s + self.k as f64 * self.dt_s;
+        if t - now > self.max_gap_s {
+            self.anchor_s = t;
+            self.k = 0;
+            self.prev = Some(*s);
+            self.stats.resyncs += 1;
+            return true;
+        }
+        let eps = self.dt_s * 1e-6;
+        let span = t - prev.source_time_s;
+        loop {
+            let te = self.anchor_s + (self.k + 1) as f64 * self.dt_s;
+            if te > t + eps {
+                break;
+            }
+            self.k += 1;
+            let at_new = te >= t - eps;
+            let held = if at_new { s } else { &prev };
+            let mut u = to_input(te, held);
+            if self.interp == Interpolation::Linear && !at_new && span > 0.0 {
+                let w = ((te - prev.source_time_s) / span).clamp(0.0, 1.0);
+                let both = prev.valid.0 & s.valid.0;
+                let lerp = |a: f64, b: f64| a + w * (b - a);
+                if both & Channels::SPEED != 0 {
+                    u.surface_speed_rad_s = lerp(prev.surface_speed_rad_s, s.surface_speed_rad_s);
+                }
+                if both & Channels::WOB != 0 {
+                    u.wob_setpoint_n = lerp(prev.wob_n, s.wob_n);
+                }
+                if both & Channels::TORQUE != 0 {
+                    u.surface_torque_nm = lerp(prev.surface_torque_nm, s.surface_torque_nm);
+                }
+                if both & Channels::HOOK_LOAD != 0 {
+                    u.hook_load_n = lerp(prev.hook_load_n, s.hook_load_n);
+                }
+            }
+            out.push(u);
+            self.stats.steps += 1;
+        }
+        self.prev = Some(*s);
+        true
+    }
+}
+
+fn to_input(time_s: f64, s: &SurfaceSample) -> SurfaceInput {
+    SurfaceInput {
+        time_s,
+        surface_speed_rad_s: s.surface_speed_rad_s,
+        wob_setpoint_n: s.wob_n,
+        surface_torque_nm: s.surface_torque_nm,
+        hook_load_n: s.hook_load_n,
+        valid: Channels(s.valid.0 & CH_MASK),
+        tool_on: s.tool_on,
+        _pad: [0; 3],
+    }
+}
+
+/// Options of [`run_kernel`] (builder style; `Default` is the CLI default).
+#[derive(Debug, Clone)]
+pub struct KernelOptions {
+    /// IPC instance, heartbeat, timeout, wait strategy.
+    pub ipc: IpcOptions,
+    /// Between-sample input.
+    pub interpolation: Interpolation,
+    /// Publish an estimate every `publish_every` steps (≥ 1).
+    pub publish_every: u32,
+    /// Forward time jumps longer than this re-anchor the grid, s.
+    pub max_gap_s: f64,
+    /// Estimate back-pressure: publish at most this many estimates beyond the host's
+    /// acknowledged estimate seq (clamped to `ESTIMATE_BUFFER / 2`). `None`: never wait; a
+    /// host that falls behind loses the oldest estimates and counts them as gaps.
+    pub estimate_window: Option<usize>,
+    /// Pin the runner thread to this CPU (`--cpu`).
+    pub cpu: Option<usize>,
+    /// Run under SCHED_FIFO with this priority (`--fifo`).
+    pub fifo_priority: Option<i32>,
+    /// Test hook: on stop, vanish without a goodbye heartbeat (emulates SIGKILL in-process).
+    #[cfg(test)]
+    pub(crate) silent_stop: bool,
+}
+
+impl Default for KernelOptions {
+    fn default() -> Self {
+        Self {
+            ipc: IpcOptions::default(),
+            interpolation: Interpolation::default(),
+            publish_every: 1,
+            max_gap_s: 60.0,
+            estimate_window: Some(ipc::ESTIMATE_BUFFER / 2),
+            cpu: None,
+            fifo_priority: None,
+            #[cfg(test)]
+            silent_stop: false,
+        }
+    }
+}
+
+impl KernelOptions {
+    /// Defaults for IPC instance `instance`.
+    pub fn new(instance: impl Into<String>) -> Self {
+        Self {
+            ipc: IpcOptions::new(instance),
+            ..Self::default()
+        }
+    }
+    /// Replace the IPC options.
+    pub fn ipc(mut self, ipc: IpcOptions) -> Self {
+        self.ipc = ipc;
+        self
+    }
+    /// Set the wait strategy.
+    pub fn wait(mut self, w: WaitStrategy) -> Self {
+        self.ipc.wait = w;
+        self
+    }
+    /// Set the interpolation.
+    pub fn interpolation(mut self, i: Interpolation) -> Self {
+        self.interpolation = i;
+        self
+    }
+    /// Publish every `k` steps.
+    pub fn publish_every(mut self, k: u32) -> Self {
+        self.publish_every = k;
+        self
+    }
+    /// Set the gap that re-anchors the grid, s.
+    pub fn max_gap_s(mut self, s: f64) -> Self {
+        self.max_gap_s = s;
+        self
+    }
+    /// Set (or disable) the estimate back-pressure window.
+    pub fn estimate_window(mut self, w: Option<usize>) -> Self {
+        self.estimate_window = w;
+        self
+    }
+    /// Pin to a CPU.
+    pub fn cpu(mut self, cpu: usize) -> Self {
+        self.cpu = Some(cpu);
+        self
+    }
+    /// Use SCHED_FIFO at `priority` (1–99).
+    pub fn fifo(mut self, priority: i32) -> Self {
+        self.fifo_priority = Some(priority);
+        self
+    }
+}
+
+/// Errors of [`run_kernel`].
+#[derive(Debug, Error)]
+pub enum RunnerError {
+    /// Inconsistent options.
+    #[error("invalid kernel options: {0}")]
+    InvalidOptions(&'static str),
+    /// The IPC layer failed.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+}
+
+/// Why a session ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SessionEnd {
+    /// The host reported that every sample was sent.
+    Finished,
+    /// The host announced its shutdown.
+    HostStopped,
+    /// The host's heartbeat went silent (killed, hung).
+    HostLost,
+    /// Another host's configuration arrived.
+    Superseded,
+    /// The runner was stopped.
+    RunnerStopped,
+}
+
+/// The accounting of one host session.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SessionReport {
+    /// Host session id.
+    pub session: u64,
+    /// Hash of its configuration.
+    pub config_hash: u64,
+    /// Samples consumed.
+    pub consumed: u64,
+    /// Samples missing (gaps in seq).
+    pub dropped: u64,
+    /// Samples with a seq already seen (ignored).
+    pub duplicates: u64,
+    /// `seq` of the first sample received (the host's `first_seq` for this runner is where
+    /// drop counting starts, see [`ConfigMsg::first_seq`]).
+    pub first_input_seq: Option<u64>,
+    /// `seq` of the newest consumed sample.
+    pub last_input_seq: Option<u64>,
+    /// Resampler counters (rejected time stamps, resyncs, steps).
+    pub resample: ResampleStats,
+    /// Estimates published.
+    pub estimates: u64,
+    /// Why it ended.
+    pub end: SessionEnd,
+}
+
+/// What [`run_kernel`] did.
+#[derive(Debug, Clone, Default)]
+pub struct KernelReport {
+    /// This runner's instance id (in its heartbeats).
+    pub instance: u64,
+    /// Stale resources found at start.
+    pub cleanup: CleanupReport,
+    /// Pinning / SCHED_FIFO requests that could not be honoured.
+    pub realtime_warnings: Vec<String>,
+    /// Every session served, in order.
+    pub sessions: Vec<SessionReport>,
+    /// Sessions whose configuration the factory rejected.
+    pub configs_rejected: u64,
+    /// Samples received outside any session (discarded).
+    pub discarded: u64,
+    /// Sessions ended by a host heartbeat timeout.
+    pub host_timeouts: u64,
+}
+
+/// Pin the calling thread to `cpu` and/or switch it to SCHED_FIFO. Failures (not permitted,
+/// no such CPU) are returned as warnings and logged; the caller continues unpinned/unprioritised.
+pub fn apply_realtime(cpu: Option<usize>, fifo_priority: Option<i32>) -> Vec<String> {
+    let mut warnings = Vec::new();
+    if let Some(cpu) = cpu {
+        // SAFETY: cpu_set_t is plain data; CPU_SET bounds-checks against its own size only in
+        // the sense that we check `cpu` first.
+        let rc = unsafe {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            if cpu >= 8 * std::mem::size_of::<libc::cpu_set_t>() {
+                -1
+            } else {
+                libc::CPU_ZERO(&mut set);
+                libc::CPU_SET(cpu, &mut set);
+                libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
+            }
+        };
+        if rc != 0 {
+            warnings.push(format!(
+                "cannot pin to CPU {cpu}: {}; running unpinned",
+                std::io::Error::last_os_error()
+            ));
+        }
+    }
+    if let Some(prio) = fifo_priority {
+        let param = libc::sched_param {
+            sched_priority: prio,
+        };
+        // SAFETY: plain syscall on the calling thread with a valid parameter struct.
+        let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
+        if rc != 0 {
+            warnings.push(format!(
+                "cannot switch to SCHED_FIFO priority {prio}: {}; running SCHED_OTHER",
+                std::io::Error::last_os_error()
+            ));
+        }
+    }
+    for w in &warnings {
+        log::warn!("{w}");
+    }
+    warnings
+}
+
+struct Session {
+    id: u64,
+    hash: u64,
+    stepper: Box<dyn Stepper>,
+    resampler: Resampler,
+    next_seq: Option<u64>,
+    consumed: u64,
+    dropped: u64,
+    duplicates: u64,
+    first_input_seq: Option<u64>,
+    last_input_seq: Option<u64>,
+    estimates: u64,
+    last_seen: Instant,
+    /// Inputs of the sample being consumed that are not stepped yet (waiting for credit).
+    pending: std::collections::VecDeque<SurfaceInput>,
+    /// `seq` of the sample `pending` belongs to.
+    pending_seq: u64,
+    /// The host's next expected estimate seq (its heartbeat): the estimate credit base.
+    host_est_ack: u64,
+}
+
+impl Session {
+    fn report(&self, end: SessionEnd) -> SessionReport {
+        SessionReport {
+            session: self.id,
+            config_hash: self.hash,
+            consumed: self.consumed,
+            dropped: self.dropped,
+            duplicates: self.duplicates,
+            first_input_seq: self.first_input_seq,
+            last_input_seq: self.last_input_seq,
+            resample: self.resampler.stats(),
+            estimates: self.estimates,
+            end,
+        }
+    }
+}
+
+struct Runner<'a> {
+    opts: &'a KernelOptions,
+    ports: KernelPorts,
+    clock: Clock,
+    instance: u64,
+    hb_seq: u64,
+    session: Option<Session>,
+    rejected: Option<(u64, u64)>,
+    /// Sessions that must not be restarted by a repeated config (finished, stopped, rejected).
+    closed: HashSet<u64>,
+    inputs: Vec<SurfaceInput>,
+    report: KernelReport,
+    next_hb: Instant,
+}
+
+impl Runner<'_> {
+    fn heartbeat(&mut self, state_override: Option<u32>) -> Result<(), IpcError> {
+        let sess = self.session.take();
+        let r = self.heartbeat_with(sess.as_ref(), state_override);
+        self.session = sess;
+        r
+    }
+
+    fn heartbeat_with(
+        &mut self,
+        sess: Option<&Session>,
+        state_override: Option<u32>,
+    ) -> Result<(), IpcError> {
+        let mut hb = Heartbeat {
+            seq: self.hb_seq,
+            t_ns: self.clock.ns(),
+            instance: self.instance,
+            role: role::KERNEL,
+            state: peer_state::WAITING,
+            ..Heartbeat::default()
+        };
+        if let Some(s) = sess {
+            hb.state = peer_state::RUNNING;
+            hb.session = s.id;
+            hb.config_hash = s.hash;
+            hb.ack_next_seq = s.next_seq.unwrap_or(0);
+            hb.consumed = s.consumed;
+            hb.dropped = s.dropped;
+            hb.steps = s.resampler.stats().steps;
+            hb.estimates = s.estimates;
+        } else if let Some((id, hash)) = self.rejected {
+            hb.state = peer_state::CONFIG_REJECTED;
+            hb.session = id;
+            hb.config_hash = hash;
+        }
+        if let Some(st) = state_override {
+            hb.state = st;
+        }
+        self.hb_seq += 1;
+        self.ports.hb.send(hb)?;
+        self.ports.wake.notify();
+        self.next_hb = Instant::now() + self.opts.ipc.heartbeat_period;
+        Ok(())
+    }
+
+    fn end_session(&mut self, end: SessionEnd) {
+        if let Some(s) = self.session.take() {
+            log::info!(
+                "session {:016x} ended ({end:?}): consumed {} dropped {} steps {} estimates {}",
+                s.id,
+                s.consumed,
+                s.dropped,
+                s.resampler.stats().steps,
+                s.estimates
+            );
+            if end != SessionEnd::HostLost {
+                self.closed.insert(s.id);
+            }
+            self.report.sessions.push(s.report(end));
+        }
+    }
+}
+
+/// Run the kernel side until `stop` is set: serve host sessions one after the other, building a
+/// fresh stepper per session through `factory`. Returns the accounting of every session.
+///
+/// Stale iceoryx2 resources of crashed earlier runs in the same instance are removed first.
+pub fn run_kernel(
+    opts: &KernelOptions,
+    factory: &mut dyn StepperFactory,
+    stop: &AtomicBool,
+) -> Result<KernelReport, RunnerError> {
+    if opts.publish_every == 0 {
+        return Err(RunnerError::InvalidOptions(
+            "publish_every must be at least 1",
+        ));
+    }
+    if opts.max_gap_s.is_nan() || opts.max_gap_s <= 0.0 {
+        return Err(RunnerError::InvalidOptions("max_gap_s must be positive"));
+    }
+    let realtime_warnings = apply_realtime(opts.cpu, opts.fifo_priority);
+    let cfg = ipc::iox_config(&opts.ipc.instance)?;
+    let cleanup = ipc::cleanup_stale(&cfg)?;
+    let ports = KernelPorts::open(&cfg, &opts.ipc)?;
+    let instance = ipc::random_id();
+    let mut r = Runner {
+        opts,
+        ports,
+        clock: Clock::new(),
+        instance,
+        hb_seq: 0,
+        session: None,
+        rejected: None,
+        closed: HashSet::new(),
+        inputs: Vec::new(),
+        report: KernelReport {
+            instance,
+            cleanup,
+            realtime_warnings,
+            ..KernelReport::default()
+        },
+        next_hb: Instant::now(),
+    };
+    let mut idler = Idler::new(opts.ipc.wait);
+    r.heartbeat(None)?;
+    loop {
+        if stop.load(Ordering::Relaxed) {
+            break;
+        }
+        let mut busy = false;
+        let mut ack_moved = false;
+
+        while let Some(m) = r.ports.config.recv()? {
+            busy = true;
+            r.config(&m, factory)?;
+        }
+        while let Some(hb) = r.ports.host_hb.recv()? {
+            busy = true;
+            if let Some(s) = &mut r.session
+                && hb.session == s.id
+            {
+                s.last_seen = Instant::now();
+                s.host_est_ack = hb.ack_next_seq;
+                match hb.state {
+                    peer_state::FINISHED => r.end_session(SessionEnd::Finished),
+                    peer_state::STOPPING => r.end_session(SessionEnd::HostStopped),
+                    _ => {}
+                }
+                ack_moved = true;
+            }
+        }
+        for _ in 0..64 {
+            // Finish the current sample's steps (as far as credit allows) before taking the
+            // next one out of the buffer: a sample waiting in the buffer is unacknowledged,
+            // which is what holds the host back.
+            match r.step_pending()? {
+                Progress::Idle => {}
+                Progress::Stepped => {
+                    busy = true;
+                    ack_moved = true;
+                    break;
+                }
+                Progress::Finished => {
+                    busy = true;
+                    ack_moved = true;
+                }
+                Progress::Blocked => break,
+            }
+            let Some(s) = r.ports.samples.recv()? else {
+                break;
+            };
+            busy = true;
+            ack_moved = true;
+            r.sample(&s)?;
+        }
+        if ack_moved {
+            r.heartbeat(None)?;
+        }
+
+        let now = Instant::now();
+        if let Some(s) = &r.session
+            && now.duration_since(s.last_seen) > opts.ipc.peer_timeout
+        {
+            log::warn!(
+                "host of session {:016x} silent for {:?}: treating it as gone",
+                s.id,
+                now.duration_since(s.last_seen)
+            );
+            r.report.host_timeouts += 1;
+            r.end_session(SessionEnd::HostLost);
+            ipc::cleanup_dead(&r.ports.node);
+            r.heartbeat(None)?;
+        }
+        if now >= r.next_hb {
+            if opts.ipc.wait == WaitStrategy::BusyPoll {
+                r.ports.wake.drain()?;
+            }
+            r.heartbeat(None)?;
+        }
+        if busy {
+            idler.busy();
+        } else {
+            idler.idle(&r.ports.wake, r.next_hb)?;
+        }
+    }
+    r.end_session(SessionEnd::RunnerStopped);
+    #[cfg(test)]
+    if opts.silent_stop {
+        return Ok(r.report);
+    }
+    r.heartbeat(Some(peer_state::STOPPING))?;
+    Ok(r.report)
+}
+
+impl Runner<'_> {
+    fn config(&mut self, m: &ConfigMsg, factory: &mut dyn StepperFactory) -> Result<(), IpcError> {
+        if !m.is_intact() {
+            log::warn!("ignoring a corrupt configuration message");
+            return Ok(());
+        }
+        if let Some(s) = &mut self.session
+            && s.id == m.session
+        {
+            s.last_seen = Instant::now();
+            return Ok(());
+        }
+        if self.closed.contains(&m.session) {
+            return Ok(());
+        }
+        self.end_session(SessionEnd::Superseded);
+        // Whatever is still buffered was sent by the previous host: a new host sends nothing
+        // before it has seen us running its session.
+        while self.ports.samples.recv()?.is_some() {
+            self.report.discarded += 1;
+        }
+        match factory.build(m.bytes()) {
+            Ok(stepper) => {
+                let dt = stepper.dt_s();
+                log::info!(
+                    "session {:016x}: config {:016x} accepted, dt = {dt} s",
+                    m.session,
+                    m.hash
+                );
+                self.rejected = None;
+                self.session = Some(Session {
+                    id: m.session,
+                    hash: m.hash,
+                    stepper,
+                    resampler: Resampler::new(dt, self.opts.interpolation, self.opts.max_gap_s),
+                    next_seq: Some(m.first_seq),
+                    consumed: 0,
+                    dropped: 0,
+                    duplicates: 0,
+                    first_input_seq: None,
+                    last_input_seq: None,
+                    estimates: 0,
+                    last_seen: Instant::now(),
+                    pending: std::collections::VecDeque::new(),
+                    pending_seq: 0,
+                    host_est_ack: 0,
+                });
+            }
+            Err(reason) => {
+                log::warn!(
+                    "session {:016x}: configuration rejected: {reason}",
+                    m.session
+                );
+                self.report.configs_rejected += 1;
+                self.closed.insert(m.session);
+                self.rejected = Some((m.session, m.hash));
+            }
+        }
+        self.heartbeat(None)
+    }
+
+    fn sample(&mut self, s: &SurfaceSample) -> Result<(), IpcError> {
+        let Some(mut sess) = self.session.take() else {
+            self.report.discarded += 1;
+            return Ok(());
+        };
+        self.consume(&mut sess, s);
+        self.session = Some(sess);
+        Ok(())
+    }
+
+    fn consume(&mut self, sess: &mut Session, s: &SurfaceSample) {
+        sess.last_seen = Instant::now();
+        if let Some(n) = sess.next_seq {
+            if s.seq < n {
+                sess.duplicates += 1;
+                return;
+            }
+            sess.dropped += s.seq - n;
+        }
+        sess.first_input_seq.get_or_insert(s.seq);
+        sess.consumed += 1;
+        sess.last_input_seq = Some(s.seq);
+        self.inputs.clear();
+        sess.resampler.push(s, &mut self.inputs);
+        sess.pending.extend(self.inputs.drain(..));
+        sess.pending_seq = s.seq;
+        if sess.pending.is_empty() {
+            sess.next_seq = Some(s.seq + 1);
+        }
+    }
+
+    /// Step the current sample's pending inputs: at most [`STEP_BUDGET`] per call (so the loop
+    /// keeps serving heartbeats during a long catch-up), and only while the host has room for
+    /// the estimates.
+    fn step_pending(&mut self) -> Result<Progress, IpcError> {
+        let Some(mut sess) = self.session.take() else {
+            return Ok(Progress::Idle);
+        };
+        let r = self.step_session(&mut sess);
+        self.session = Some(sess);
+        r
+    }
+
+    fn step_session(&mut self, sess: &mut Session) -> Result<Progress, IpcError> {
+        if sess.pending.is_empty() {
+            return Ok(Progress::Idle);
+        }
+        let k = u64::from(self.opts.publish_every);
+        let window = self.opts.estimate_window.map(|w| w.clamp(1, ipc::ESTIMATE_BUFFER / 2));
+        let mut stepped = 0;
+        while stepped < STEP_BUDGET {
+            let step = sess.resampler.stats().steps - sess.pending.len() as u64 + 1;
+            let publishes = step % k == 0;
+            if publishes
+                && let Some(w) = window
+                && sess.estimates >= sess.host_est_ack.saturating_add(w as u64)
+            {
+                break;
+            }
+            let Some(u) = sess.pending.pop_front() else {
+                break;
+            };
+            let t0 = Instant::now();
+            let estimate = sess.stepper.step(&u);
+            let step_time_ns = u64::try_from(t0.elapsed().as_nanos()).unwrap_or(u64::MAX);
+            stepped += 1;
+            if publishes {
+                self.ports.estimates.send(EstimateMsg {
+                    seq: sess.estimates,
+                    input_seq: sess.pending_seq,
+                    session: sess.id,
+                    config_hash: sess.hash,
+                    step,
+                    step_time_ns,
+                    consumed: sess.consumed,
+                    dropped: sess.dropped,
+                    estimate,
+                })?;
+                sess.estimates += 1;
+                // Wake a blocked host during a long catch-up (a 1 Hz feed produces thousands
+                // of estimates per sample).
+                if sess.estimates % 64 == 0 {
+                    self.ports.wake.notify();
+                }
+            }
+        }
+        if sess.pending.is_empty() {
+            // Acknowledge only now: a heartbeat during the catch-up must not tell the host
+            // that this sample is done while its estimates are still being produced.
+            sess.next_seq = Some(sess.pending_seq + 1);
+            return Ok(Progress::Finished);
+        }
+        Ok(if stepped > 0 { Progress::Stepped } else { Progress::Blocked })
+    }
+}
+
+/// Steps per loop iteration at most (heartbeats and host messages are served in between).
+const STEP_BUDGET: usize = 1024;
+
+enum Progress {
+    /// Nothing pending.
+    Idle,
+    /// Some steps taken, more pending.
+    Stepped,
+    /// The pending sample is complete.
+    Finished,
+    /// Pending steps wait for estimate credit.
+    Blocked,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(seq: u64, t: f64, speed: f64) -> SurfaceSample {
+        SurfaceSample {
+            seq,
+            source_time_s: t,
+            surface_speed_rad_s: speed,
+            wob_n: 2.0 * speed,
+            valid: Channels::all(),
+            tool_on: seq as u8 & 1,
+            ..SurfaceSample::default()
+        }
+    }
+
+    #[test]
+    fn linear_interpolates_on_the_grid() {
+        let mut r = Resampler::new(0.25, Interpolation::Linear, 60.0);
+        let mut out = Vec::new();
+        assert!(r.push(&sample(0, 10.0, 0.0), &mut out));
+        assert!(out.is_empty());
+        assert_eq!(r.time_s(), Some(10.0));
+        assert!(r.push(&sample(1, 11.0, 4.0), &mut out));
+        let t: Vec<f64> = out.iter().map(|u| u.time_s).collect();
+        assert_eq!(t, [10.25, 10.5, 10.75, 11.0]);
+        let v: Vec<f64> = out.iter().map(|u| u.surface_speed_rad_s).collect();
+        assert_eq!(v, [1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(out[1].wob_setpoint_n, 4.0);
+        // Flags are held: the previous sample until the step that ends at the new one.
+        assert_eq!(
+            out.iter().map(|u| u.tool_on).collect::<Vec<_>>(),
+            [0, 0, 0, 1]
+        );
+        assert_eq!(r.stats().steps, 4);
+    }
+
+    #[test]
+    fn hold_keeps_previous_until_the_new_time() {
+        let mut r = Resampler::new(0.25, Interpolation::Hold, 60.0);
+        let mut out = Vec::new();
+        r.push(&sample(0, 0.0, 1.0), &mut out);
+        r.push(&sample(1, 0.6, 5.0), &mut out);
+        // Steps end at 0.25, 0.5; the grid does not reach 0.6 yet.
+        assert_eq!(
+            out.iter()
+                .map(|u| u.surface_speed_rad_s)
+                .collect::<Vec<_>>(),
+            [1.0, 1.0]
+        );
+        out.clear();
+        r.push(&sample(2, 1.0, 9.0), &mut out);
+        // 0.75 lies after 0.6: sample 1 held; 1.0 is the new sample's time.
+        assert_eq!(
+            out.iter()
+                .map(|u| u.surface_speed_rad_s)
+                .collect::<Vec<_>>(),
+            [5.0, 9.0]
+        );
+    }
+
+    #[test]
+    fn faster_than_dt_and_bad_times() {
+        let mut r = Resampler::new(1e-2, Interpolation::Linear, 60.0);
+        let mut out = Vec::new();
+        // 1 kHz samples with a 10 ms step: one step every 10 samples.
+        for i in 0..=100u64 {
+            r.push(&sample(i, i as f64 * 1e-3, 1.0), &mut out);
+        }
+        assert_eq!(out.len(), 10);
+        assert!(!r.push(&sample(101, f64::NAN, 1.0), &mut out));
+        assert!(!r.push(&sample(102, 0.05, 1.0), &mut out));
+        assert_eq!(r.stats().rejected, 2);
+        // A jump longer than max_gap re-anchors instead of stepping through it.
+        assert!(r.push(&sample(103, 1000.0, 1.0), &mut out));
+        assert_eq!(out.len(), 10);
+        assert_eq!(r.stats().resyncs, 1);
+        assert_eq!(r.time_s(), Some(1000.0));
+        r.push(&sample(104, 1000.02, 1.0), &mut out);
+        assert_eq!(out.len(), 12);
+    }
+
+    #[test]
+    fn lag_stepper_converges() {
+        let mut s = LagStepper::new(1e-3, 0.01);
+        let u = SurfaceInput::new(0.0, 10.0, 1.0, false);
+        let mut e = Estimate::default();
+        for _ in 0..1000 {
+            e = s.step(&u);
+        }
+        assert!((e.bit_speed_rad_s - 10.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn realtime_failures_are_warnings() {
+        let w = apply_realtime(Some(100_000), None);
+        assert_eq!(w.len(), 1);
+        assert!(w[0].contains("unpinned"));
+        // Negative priority is invalid for SCHED_FIFO whatever the privileges.
+        let w = apply_realtime(None, Some(-5));
+        assert_eq!(w.len(), 1);
+    }
+
+    #[test]
+    fn bad_options_are_errors() {
+        let stop = AtomicBool::new(false);
+        let mut f = |_: &[u8]| -> Result<Box<dyn Stepper>, String> { Err("x".into()) };
+        let o = KernelOptions::new("t_rn_badopt").publish_every(0);
+        assert!(matches!(
+            run_kernel(&o, &mut f, &stop),
+            Err(RunnerError::InvalidOptions(_))
+        ));
+    }
+}
