@@ -28,6 +28,14 @@
 //! ports from the services (iceoryx2's file-lock monitoring tells dead from alive). A clean
 //! shutdown announces itself with [`peer_state::STOPPING`]/[`peer_state::FINISHED`], so the peer
 //! does not have to wait for the timeout.
+//!
+//! # Stale resources
+//! Every node creation (and [`cleanup_stale`], called by both loops at start) removes the
+//! resources of nodes whose process died, so a restart after SIGKILL needs no manual cleanup.
+//! One case iceoryx2 0.10 cannot repair: a process killed *while creating a service* (the first
+//! few ms of a start) leaves that service "hanging in creation"; opening it fails with
+//! `HangsInCreation` ([`IpcError::Service`]). Remedy, when nothing of the instance runs:
+//! `rm /tmp/iceoryx2/services/dt_<instance>_*`.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -478,6 +486,10 @@ impl Wake {
     }
 }
 
+/// In [`WaitStrategy::SpinThenBlock`], spin without yielding for this long, then yield the CPU
+/// on every poll until the spin phase ends.
+const YIELD_AFTER: Duration = Duration::from_micros(20);
+
 /// Idle handling for one loop: spin, then (optionally) block.
 pub(crate) struct Idler {
     strategy: WaitStrategy,
@@ -507,8 +519,16 @@ impl Idler {
                 Ok(())
             }
             WaitStrategy::SpinThenBlock { spin } => {
-                if now.duration_since(since) < spin {
-                    std::hint::spin_loop();
+                let idle_for = now.duration_since(since);
+                if idle_for < spin {
+                    // Yield after a short pure spin: when the peer shares our core (other load
+                    // on a 2-vCPU box), pure spinning would keep it off the CPU for the whole
+                    // spin phase (measured: ~420 µs RTT instead of a few µs).
+                    if idle_for < YIELD_AFTER {
+                        std::hint::spin_loop();
+                    } else {
+                        std::thread::yield_now();
+                    }
                     Ok(())
                 } else {
                     // A notify that arrived since our last poll is still pending, so this

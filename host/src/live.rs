@@ -13,10 +13,17 @@
 //! for a feed that must never wait: the host publishes freely, overwritten samples show up as
 //! gaps in the seq the runner receives and are counted as `dropped` on every estimate.
 //!
-//! Estimates flow the other way without credit: the host drains them every loop iteration and
-//! detects lost ones by gaps in [`EstimateMsg::seq`] ([`HostReport::estimates_lost`]). With
-//! credit flow control at most about `2 · window · steps_per_sample / publish_every` estimates
-//! can be in flight, far below [`crate::ipc::ESTIMATE_BUFFER`] for the defaults.
+//! Estimates are back-pressured the same way in the other direction: the host acknowledges the
+//! next estimate seq it expects in its heartbeat (sent at least every 128 drained estimates),
+//! and the runner publishes at most `estimate_window` (default `ESTIMATE_BUFFER / 2`) beyond it,
+//! pausing its catch-up otherwise ([`crate::runner::KernelOptions::estimate_window`]). This
+//! matters for slow feeds: one 1 Hz sample at `dt = 1 ms` yields 1000 steps in a burst, and a
+//! descheduled host would otherwise lose the oldest estimates. With the window disabled, lost
+//! estimates are still never silent: the host counts gaps in [`EstimateMsg::seq`]
+//! ([`HostReport::estimates_lost`], [`HostEvent::EstimateGap`]).
+//!
+//! The first sample seq a runner should expect travels in [`ConfigMsg::first_seq`], so drops
+//! are counted from the start of the session (or of a takeover after a runner restart).
 //!
 //! # Liveness
 //! The runner is considered gone after `peer_timeout` (500 ms) without a heartbeat, or at once
@@ -357,10 +364,8 @@ impl<H: HostHandler> Host<'_, H> {
                     hash: hb.config_hash,
                 });
             }
-            peer_state::STOPPING => {
-                if Some(hb.instance) == self.kernel_instance {
-                    self.lose(HostEvent::KernelStopped);
-                }
+            peer_state::STOPPING if Some(hb.instance) == self.kernel_instance => {
+                self.lose(HostEvent::KernelStopped);
             }
             _ => {}
         }
@@ -802,7 +807,7 @@ mod tests {
             .enumerate()
             .filter_map(|(i, u)| {
                 let e = st.step(u);
-                ((i as u64 + 1) % k == 0).then_some(e)
+                (i as u64 + 1).is_multiple_of(k).then_some(e)
             })
             .collect()
     }
@@ -1087,6 +1092,144 @@ mod tests {
         assert_eq!(s2.dropped, 0);
     }
 
+    /// Not a test by itself: the kernel process that the kill -9 tests start (this test binary
+    /// re-executed with `DT_CHILD_INSTANCE` set). Ends on SIGTERM/SIGINT.
+    #[test]
+    #[ignore]
+    fn child_kernel_process() {
+        let Ok(inst) = std::env::var("DT_CHILD_INSTANCE") else {
+            return;
+        };
+        let stop = ipc::install_stop_signal_handler().unwrap();
+        let mut factory = |_: &[u8]| -> Result<Box<dyn Stepper>, String> {
+            Ok(Box::new(LagStepper::new(DT, TAU)))
+        };
+        let r = run_kernel(&KernelOptions::new(inst), &mut factory, stop).unwrap();
+        let consumed: u64 = r.sessions.iter().map(|s| s.consumed).sum();
+        println!(
+            "CHILD-REPORT sessions={} consumed={consumed} dead={} removed={}",
+            r.sessions.len(),
+            r.cleanup.dead,
+            r.cleanup.removed
+        );
+    }
+
+    fn spawn_child_kernel(inst: &str) -> std::process::Child {
+        std::process::Command::new(std::env::current_exe().unwrap())
+            .args([
+                "--exact",
+                "live::tests::child_kernel_process",
+                "--ignored",
+                "--nocapture",
+            ])
+            .env("DT_CHILD_INSTANCE", inst)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap()
+    }
+
+    fn alive_nodes(inst: &str) -> u32 {
+        ipc::cleanup_stale(&ipc::iox_config(inst).unwrap())
+            .map(|r| r.alive)
+            .unwrap_or(0)
+    }
+
+    fn wait_until(what: &str, mut f: impl FnMut() -> bool) {
+        let t0 = Instant::now();
+        while !f() {
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "timed out waiting for {what}"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    #[test]
+    fn stale_resources_of_a_killed_kernel_are_removed_at_start() {
+        let inst = "t_live_stale";
+        let mut child = spawn_child_kernel(inst);
+        wait_until("child kernel", || alive_nodes(inst) >= 1);
+        // Let it finish creating its services: a process killed *while creating* a service
+        // leaves it "hanging in creation", which iceoryx2 cannot recover (see ipc docs).
+        std::thread::sleep(Duration::from_millis(300));
+        child.kill().unwrap(); // SIGKILL: no cleanup in the child
+        child.wait().unwrap();
+        let stop = AtomicBool::new(true);
+        let mut f = |_: &[u8]| -> Result<Box<dyn Stepper>, String> {
+            Ok(Box::new(LagStepper::new(DT, TAU)))
+        };
+        let r = run_kernel(&KernelOptions::new(inst), &mut f, &stop).unwrap();
+        assert_eq!(
+            (r.cleanup.dead, r.cleanup.removed),
+            (1, 1),
+            "{:?}",
+            r.cleanup
+        );
+    }
+
+    #[test]
+    fn kill9_of_the_kernel_process_is_noticed_and_a_new_one_serves() {
+        let inst = "t_live_kill9";
+        let n = 4000;
+        let mut k1 = spawn_child_kernel(inst);
+        let ev = Arc::new(Mutex::new(Events::default()));
+        let mut rec = Recorder {
+            ev: ev.clone(),
+            stop_kernel_at: u64::MAX,
+            kernel_stop: Arc::new(AtomicBool::new(false)),
+            stopped_at: Arc::new(Mutex::new(None)),
+        };
+        let host = std::thread::spawn(move || {
+            let opts = HostOptions::new(inst, blob()).flow(FlowControl::Credit { window: 8 });
+            let stop = AtomicBool::new(false);
+            // Paced input (~2 kHz) so that the stream outlives the kill.
+            let paced = feed(n, DT).into_iter().inspect(|_| {
+                std::thread::sleep(Duration::from_micros(500));
+            });
+            run_host_with(&opts, paced, &mut rec, &stop)
+        });
+        wait_until("estimates", || ev.lock().unwrap().estimates >= 300);
+        k1.kill().unwrap();
+        let killed_at = Instant::now();
+        k1.wait().unwrap();
+        wait_until("loss report", || {
+            ev.lock()
+                .unwrap()
+                .list
+                .iter()
+                .any(|(_, e)| matches!(e, HostEvent::KernelLost { .. }))
+        });
+        let k2 = spawn_child_kernel(inst);
+        let h = host.join().unwrap().unwrap();
+        // SIGTERM ends the new kernel cleanly (its own handler, not iceoryx2's).
+        // SAFETY: plain kill(2) on our own child.
+        unsafe { libc::kill(k2.id() as libc::pid_t, libc::SIGTERM) };
+        let out = k2.wait_with_output().unwrap();
+        assert!(out.status.success(), "{:?}", out.status);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with("CHILD-REPORT"))
+            .unwrap_or("");
+        assert!(line.contains("sessions=1"), "{stdout}");
+        let ev = ev.lock().unwrap();
+        let lost = ev
+            .list
+            .iter()
+            .find(|(_, e)| matches!(e, HostEvent::KernelLost { .. }))
+            .unwrap();
+        let notice = lost.0 - killed_at;
+        eprintln!("kill -9 noticed after {notice:?}; {line}; {h:?}");
+        assert!(notice < Duration::from_secs(1), "{notice:?}");
+        assert_eq!((h.kernel_losses, h.reconnects), (1, 1));
+        assert_eq!(
+            (h.published, h.kernel_ack, h.estimates_lost),
+            (n as u64, n as u64, 0)
+        );
+    }
+
     #[test]
     fn rejected_config_and_missing_kernel_are_errors() {
         let inst = "t_live_reject";
@@ -1117,7 +1260,15 @@ mod tests {
 
     #[test]
     fn round_trip_latency() {
-        for strategy in [WaitStrategy::BusyPoll, WaitStrategy::default()] {
+        let spin = |us| WaitStrategy::SpinThenBlock {
+            spin: Duration::from_micros(us),
+        };
+        for strategy in [
+            WaitStrategy::BusyPoll,
+            WaitStrategy::default(),
+            spin(0),
+            spin(2000),
+        ] {
             let s = measure_round_trip(2000, strategy).unwrap();
             eprintln!("RTT {strategy:?}: {s:?}");
             assert_eq!(s.n, 2000);

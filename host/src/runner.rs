@@ -825,11 +825,14 @@ impl Runner<'_> {
             return Ok(Progress::Idle);
         }
         let k = u64::from(self.opts.publish_every);
-        let window = self.opts.estimate_window.map(|w| w.clamp(1, ipc::ESTIMATE_BUFFER / 2));
+        let window = self
+            .opts
+            .estimate_window
+            .map(|w| w.clamp(1, ipc::ESTIMATE_BUFFER / 2));
         let mut stepped = 0;
         while stepped < STEP_BUDGET {
             let step = sess.resampler.stats().steps - sess.pending.len() as u64 + 1;
-            let publishes = step % k == 0;
+            let publishes = step.is_multiple_of(k);
             if publishes
                 && let Some(w) = window
                 && sess.estimates >= sess.host_est_ack.saturating_add(w as u64)
@@ -858,7 +861,7 @@ impl Runner<'_> {
                 sess.estimates += 1;
                 // Wake a blocked host during a long catch-up (a 1 Hz feed produces thousands
                 // of estimates per sample).
-                if sess.estimates % 64 == 0 {
+                if sess.estimates.is_multiple_of(64) {
                     self.ports.wake.notify();
                 }
             }
@@ -869,7 +872,11 @@ impl Runner<'_> {
             sess.next_seq = Some(sess.pending_seq + 1);
             return Ok(Progress::Finished);
         }
-        Ok(if stepped > 0 { Progress::Stepped } else { Progress::Blocked })
+        Ok(if stepped > 0 {
+            Progress::Stepped
+        } else {
+            Progress::Blocked
+        })
     }
 }
 
