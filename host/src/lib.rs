@@ -1,16 +1,21 @@
 //! # drilltwin-host
 //!
 //! The std side of drilltwin: the `drilltwin` command line ([`cli`]), the in-process simulation
-//! of the paper's case, rig-data ingest ([`ingest`]: CSV, WITS0), recording and replay
-//! ([`record`]), spectra and summary metrics ([`analysis`]) and the paper's figures ([`plot`]).
+//! of the paper's case ([`simulate`]), rig-data ingest ([`ingest`]: CSV, WITS0), recording and
+//! replay ([`record`]), spectra and summary metrics ([`analysis`]), the paper's figures
+//! ([`plot`]) and the live soft sensor over iceoryx2 shared memory ([`ipc`], [`runner`] on the
+//! kernel side, [`live`] on the host side).
 //! Nothing about the physics lives here: every run calls `drilltwin_kernel::Twin::step`.
 
 pub mod analysis;
 pub mod cli;
 pub mod config_file;
 pub mod ingest;
+pub mod ipc;
+pub mod live;
 pub mod plot;
 pub mod record;
+pub mod runner;
 pub mod simulate;
 pub mod timeseries;
 pub mod twin_any;
