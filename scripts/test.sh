@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The whole test suite, from a fresh machine: installs what it needs, then
+#  1. builds the kernel and shared crates for the MCU target (thumbv7em-none-eabihf),
+#  2. links and runs the no_std/no_main check binary (fails if the kernel needs std or a heap),
+#  3. runs every unit and integration test of the workspace in an optimised profile
+#     (the physics and end-to-end tests simulate tens of seconds of a 5.4 km string).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+rustup target add thumbv7em-none-eabihf >/dev/null 2>&1 || rustup target add thumbv7em-none-eabihf
+
+echo "== no_std: kernel + shared for thumbv7em-none-eabihf"
+cargo build --locked -p drilltwin-kernel -p drilltwin-shared --target thumbv7em-none-eabihf --release
+echo "== no_std: check binary (no_std, no_main, no allocator) links and runs"
+cargo run --locked -p drilltwin-nostd-check --release
+
+echo "== tests"
+if command -v cargo-nextest >/dev/null 2>&1; then
+  cargo nextest run --locked --workspace --cargo-profile test-release --no-fail-fast
+  # nextest does not run doctests
+  cargo test --locked --workspace --profile test-release --doc
+else
+  cargo test --locked --workspace --profile test-release --no-fail-fast
+fi
