@@ -118,9 +118,14 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             if !drilltwin_shared::config::COMPILED_ELEMENTS.contains(&cfg.sim.elements) {
                 return Err(ConfigFileError::Invalid {
                     origin: origin.clone(),
-                    error: drilltwin_shared::ConfigError::ElementsMismatch {
-                        configured: cfg.sim.elements,
-                        compiled: 0,
+                    error: drilltwin_shared::ConfigError::OutOfRange {
+                        key: drilltwin_shared::config::Key {
+                            path: "sim.elements (compiled sizes: 32, 64, 128, 256)",
+                            section: None,
+                        },
+                        value: cfg.sim.elements as f64,
+                        min: 32.0,
+                        max: 256.0,
                     },
                 }
                 .into());

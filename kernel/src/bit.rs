@@ -109,12 +109,61 @@ pub fn solve_torsion(
         -1.0
     };
     let wr = w_n.max(0.0) * law.radius;
+    let (phi, om) = slip(law, nm, khat, b, h, omega_top, wr, dir);
+    if om * dir >= 0.0 {
+        return TorsionResult {
+            phi,
+            torque: dir * wr * law.mu(om),
+            stuck: false,
+        };
+    }
+    // The slip solution reverses the bit within the step: it comes to rest. It stays stuck if
+    // the torque needed to hold it is within the static limit ...
+    if libm::fabs(t_req) <= t_s {
+        return TorsionResult {
+            phi: phi_star,
+            torque: t_req,
+            stuck: true,
+        };
+    }
+    // ... otherwise it slips on in the direction the string drives it (one more bounded solve).
+    let dir2 = if t_req >= 0.0 { 1.0 } else { -1.0 };
+    let (phi2, om2) = slip(law, nm, khat, b, h, omega_top, wr, dir2);
+    if om2 * dir2 >= 0.0 {
+        return TorsionResult {
+            phi: phi2,
+            torque: dir2 * wr * law.mu(om2),
+            stuck: false,
+        };
+    }
+    // Both directions reverse (only possible at a vanishing friction band): hold the bit at rest
+    // with the torque saturated at the static limit.
+    TorsionResult {
+        phi: (b - dir2 * t_s) / khat,
+        torque: dir2 * t_s,
+        stuck: true,
+    }
+}
+
+/// Newton solve of `k̂ φ = b − dir·W R μ(|ω(φ)|)` along one slip direction (≤ 6 iterations).
+/// Returns the twist and the bit's absolute speed there.
+#[allow(clippy::too_many_arguments)]
+fn slip(
+    law: &BitLaw,
+    nm: &Newmark,
+    khat: f64,
+    b: f64,
+    h: History,
+    omega_top: f64,
+    wr: f64,
+    dir: f64,
+) -> (f64, f64) {
     let omega_of = |phi: f64| omega_top + nm.velocity(phi, h.u, h.v, h.a);
-    let mut phi = (b - dir * wr * law.mu(omega_t)) / khat;
+    let mut phi = (b - dir * wr * law.mu(omega_top + h.v)) / khat;
     for _ in 0..6 {
         let om = omega_of(phi);
         let f = khat * phi - b + dir * wr * law.mu(om);
-        // d/dφ of dir·W R μ(|ω|): dir·W R μ'(|ω|)·sgn(ω)·a1; along the slip branch sgn(ω) = dir.
+        // d/dφ of dir·W R μ(|ω|) = dir·W R μ'(|ω|)·sgn(ω)·a1; on the slip branch sgn(ω) = dir.
         let fp = khat + wr * law.dmu(om) * nm.a1;
         if fp <= 0.0 || !fp.is_finite() {
             break;
@@ -125,20 +174,7 @@ pub fn solve_torsion(
             break;
         }
     }
-    let om = omega_of(phi);
-    if om * dir < 0.0 {
-        // The slip solution reverses the bit: it comes to rest within the step → stick.
-        return TorsionResult {
-            phi: phi_star,
-            torque: t_req,
-            stuck: true,
-        };
-    }
-    TorsionResult {
-        phi,
-        torque: dir * wr * law.mu(om),
-        stuck: false,
-    }
+    (phi, omega_of(phi))
 }
 
 /// Axial bit model.
@@ -242,6 +278,42 @@ mod tests {
                 assert!(libm::fabs(r.torque) <= t_s * (1.0 + 1e-9));
                 let om = nm.velocity(r.phi, h.u, h.v, h.a);
                 assert!(om * frac > 0.0);
+            }
+        }
+    }
+
+    /// A bit that the slip solve would reverse within the step may only be held stuck if the
+    /// holding torque is within T_s; with zero static friction it never holds any torque.
+    #[test]
+    fn reversal_never_holds_more_than_static_limit() {
+        let nm = Newmark::new(1e-4, 0.5, 0.25);
+        let khat = 1.0e9;
+        let h = History {
+            u: 0.0,
+            v: -0.2,
+            a: 0.0,
+        }; // bit moving slowly backward (top at rest)
+        for (mu_s, w) in [(0.0, 140e3), (0.08, 140e3), (0.08, 0.0)] {
+            let l = BitLaw {
+                mu_s,
+                mu_c: mu_s.min(0.02),
+                ..law()
+            };
+            for frac in [-3.0, -0.5, 0.0, 0.5, 3.0] {
+                let phi_star = h.u + (h.v * nm.a4) / nm.a1;
+                let b = khat * phi_star + frac * 1867.0;
+                let r = solve_torsion(&l, &nm, khat, b, h, 0.0, w, false);
+                let t_s = l.static_limit(w);
+                if r.stuck {
+                    assert!(
+                        libm::fabs(r.torque) <= t_s * (1.0 + 1e-12) + 1e-9,
+                        "mu_s {mu_s} frac {frac}: {r:?}"
+                    );
+                } else {
+                    assert!(libm::fabs(r.torque) <= t_s + 1e-9);
+                }
+                // the returned state satisfies the node equation k̂φ = b − T
+                assert!(libm::fabs(khat * r.phi - (b - r.torque)) <= 1e-6 * libm::fabs(b).max(1.0));
             }
         }
     }

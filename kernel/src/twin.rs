@@ -899,6 +899,45 @@ impl<const N: usize> Twin<N> {
         (0..N).filter_map(|i| self.node(i))
     }
 
+    /// Switch the solver, its sweep bound and tolerance at run time (e.g. to degrade gracefully,
+    /// or to compare solvers from the same state). Out-of-range values are rejected.
+    pub fn set_solver(
+        &mut self,
+        solver: Solver,
+        max_sweeps: u32,
+        tolerance: f64,
+    ) -> Result<(), ConfigError> {
+        use drilltwin_shared::config::Key;
+        if !(1..=1000).contains(&max_sweeps) {
+            return Err(ConfigError::OutOfRange {
+                key: Key {
+                    path: "sim.max_sweeps",
+                    section: None,
+                },
+                value: max_sweeps as f64,
+                min: 1.0,
+                max: 1000.0,
+            });
+        }
+        if !tolerance.is_finite() || !(1e-15..=1.0).contains(&tolerance) {
+            return Err(ConfigError::OutOfRange {
+                key: Key {
+                    path: "sim.tolerance",
+                    section: None,
+                },
+                value: tolerance,
+                min: 1e-15,
+                max: 1.0,
+            });
+        }
+        self.solver = solver;
+        self.max_sweeps = max_sweeps;
+        self.tolerance = tolerance;
+        self.work.factored_step = u64::MAX;
+        self.refresh_lateral();
+        Ok(())
+    }
+
     /// Set the lateral displacement and velocity of node `i` (a what-if perturbation, also used
     /// by tests to push a node into the wall). Ignored for the bit (restrained) or out of range.
     pub fn perturb_lateral(&mut self, i: usize, pos_m: [f64; 2], vel_m_s: [f64; 2]) {

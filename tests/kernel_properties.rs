@@ -1,0 +1,429 @@
+//! Kernel properties from the test list (items 3, 5, 6, 8, 9) at the twin level:
+//! node iteration vs direct solve, the sweep bound, contact, stick/slip at the bit,
+//! determinism, bad input and recovery from a non-finite state.
+
+mod common;
+
+use common::{OMEGA, big_stack, run, twin};
+use drilltwin::kernel::{Config, Health, Probe, SurfaceInput};
+use drilltwin::shared::config::{BitAxial, Solver};
+use drilltwin::shared::wire::Channels;
+
+fn state_vec<const N: usize>(t: &drilltwin::kernel::Twin<N>) -> (Vec<f64>, Vec<f64>) {
+    let tr = t
+        .nodes()
+        .flat_map(|n| [n.u_m, n.lateral_m[0], n.lateral_m[1]])
+        .collect();
+    let rot = t
+        .nodes()
+        .flat_map(|n| [n.twist_rad, n.bending_rad[0], n.bending_rad[1]])
+        .collect();
+    (tr, rot)
+}
+
+/// Item 3: converged node iteration equals the direct block-tridiagonal solve to 1e-6 relative
+/// (on the step increment), both on the linear system and with the bit nonlinearities active.
+#[test]
+fn node_iteration_converged_equals_direct_solve() {
+    big_stack(|| {
+        for linear in [true, false] {
+            let mut base = Config::paper(true);
+            base.sim.elements = 64;
+            base.sim.tolerance = 1e-13;
+            base.sim.max_sweeps = 400;
+            if linear {
+                // No friction, force-controlled bit: the step is a linear solve.
+                base.bit_rock.mu_c = 0.0;
+                base.bit_rock.mu_s = 0.0;
+                base.bit_rock.axial_model = BitAxial::Force;
+            }
+            // Warm up with the direct solver into a rotating, tool-loaded state.
+            let mut warm = base.clone();
+            warm.sim.solver = Solver::Direct;
+            let mut a = twin::<64>(&warm);
+            run(&mut a, 25_000, OMEGA, 140e3, true, 1000);
+            let mut b = a.clone();
+            let before = state_vec(&a);
+            let input = SurfaceInput::new(a.time() + a.dt(), OMEGA, 140e3, true);
+            let ea = a.step(&input);
+            b.set_solver(Solver::NodeIteration, 400, 1e-13).unwrap();
+            let eb = b.step(&input);
+            assert!(
+                !eb.health.has(Health::NOT_CONVERGED),
+                "node iteration did not converge: {eb:?}"
+            );
+            let (ta, ra) = state_vec(&a);
+            let (tb, rb) = state_vec(&b);
+            let inc = |x: &[f64], y: &[f64]| {
+                x.iter()
+                    .zip(y)
+                    .map(|(p, q)| (p - q).abs())
+                    .fold(0.0, f64::max)
+            };
+            let (inc_t, inc_r) = (inc(&ta, &before.0), inc(&ra, &before.1));
+            let err_t = inc(&ta, &tb) / inc_t;
+            let err_r = inc(&ra, &rb) / inc_r;
+            println!(
+                "linear {linear}: sweeps {} vs iterations {}; rel. diff translations {err_t:.2e} rotations {err_r:.2e}",
+                eb.sweeps, ea.sweeps
+            );
+            assert!(
+                err_t < 1e-6 && err_r < 1e-6,
+                "node iteration differs from direct: {err_t:e} {err_r:e}"
+            );
+            assert!(
+                (ea.bit_torque_nm - eb.bit_torque_nm).abs()
+                    <= 1e-6 * ea.bit_torque_nm.abs().max(1.0)
+            );
+        }
+    });
+}
+
+/// Item 3: with a tight bound the node iteration stops exactly at the bound and flags the step.
+#[test]
+fn node_iteration_stops_at_the_bound_and_flags() {
+    big_stack(|| {
+        let mut cfg = Config::paper(true);
+        cfg.sim.elements = 64;
+        cfg.sim.solver = Solver::NodeIteration;
+        cfg.sim.max_sweeps = 2;
+        cfg.sim.tolerance = 1e-12;
+        let mut t = twin::<64>(&cfg);
+        let es = run(&mut t, 2000, OMEGA, 140e3, true, 1);
+        assert!(es.iter().all(|e| e.sweeps <= 2));
+        let flagged: Vec<_> = es
+            .iter()
+            .filter(|e| e.health.has(Health::NOT_CONVERGED))
+            .collect();
+        assert!(!flagged.is_empty());
+        for e in &flagged {
+            assert_eq!(
+                e.sweeps, 2,
+                "a flagged step must have used exactly the bound"
+            );
+            assert!(e.residual > 1e-12);
+            assert!(e.bit_speed_rad_s.is_finite() && e.bit_torque_nm.is_finite());
+        }
+        // A generous bound converges on the same steps.
+        let mut cfg2 = cfg.clone();
+        cfg2.sim.max_sweeps = 100;
+        cfg2.sim.tolerance = 1e-6;
+        let mut t2 = twin::<64>(&cfg2);
+        let es2 = run(&mut t2, 2000, OMEGA, 140e3, true, 1);
+        assert!(es2.iter().all(|e| !e.health.has(Health::NOT_CONVERGED)));
+    });
+}
+
+/// Item 5: a node pushed past its clearance gets the Hertz force, friction opposes sliding, and
+/// the node does not tunnel through the wall.
+#[test]
+fn contact_pushes_back_and_does_not_tunnel() {
+    big_stack(|| {
+        for solver in [Solver::Direct, Solver::NodeIteration] {
+            let mut cfg = Config::paper(false);
+            cfg.sim.elements = 64;
+            cfg.sim.solver = solver;
+            cfg.sim.max_sweeps = 30;
+            cfg.sim.initial = drilltwin::shared::config::Initial::Steady;
+            let mut t = twin::<64>(&cfg);
+            // A drill-pipe node in the middle of the pipe: clearance (333.4 − 139.7)/2 mm.
+            let i = 10;
+            let clearance = (333.4 - 139.7) / 2.0 * 1e-3;
+            t.perturb_lateral(i, [clearance - 0.002, 0.0], [0.3, 0.0]);
+            let mut max_pen: f64 = 0.0;
+            let mut max_force: f64 = 0.0;
+            let mut saw_friction = false;
+            for k in 1..=4000u64 {
+                let e = t.step(&SurfaceInput::new(t.time() + t.dt(), OMEGA, 140e3, false));
+                let n = t.node(i).unwrap();
+                let r = (n.lateral_m[0].powi(2) + n.lateral_m[1].powi(2)).sqrt();
+                max_pen = max_pen.max(r - clearance);
+                max_force = max_force.max(e.max_contact_force_n);
+                if n.contact_n > 0.0 {
+                    // Hertz: F = K_h·pen^1.5 (+ dashpot while pressing in).
+                    let pen = r - clearance;
+                    assert!(pen > 0.0, "contact force without penetration at step {k}");
+                    let hertz = 1.0e10 * pen.powf(1.5);
+                    assert!(
+                        n.contact_n >= hertz * (1.0 - 1e-6) - 1.0,
+                        "step {k}: F_n {} < Hertz {hertz}",
+                        n.contact_n
+                    );
+                    assert!(e.health.has(Health::CONTACT));
+                    saw_friction = true;
+                }
+                assert!(e.bit_speed_rad_s.is_finite());
+            }
+            println!(
+                "{solver:?}: max penetration {:.3} mm, max contact force {:.1} kN",
+                max_pen * 1e3,
+                max_force / 1e3
+            );
+            assert!(saw_friction, "the node never reached the wall");
+            assert!(max_force > 1e3);
+            // 0.3 m/s into a 1e10 N/m^1.5 wall with a ~100 m pipe node (≈ 9 t with mud and added
+            // mass): the Hertz energy balance ½mv² = (2/5)K_h·pen^2.5 gives ≈ 2 mm; never through.
+            assert!(max_pen > 0.0 && max_pen < 0.004, "penetration {max_pen} m");
+        }
+    });
+}
+
+/// Friction opposes sliding at the twin level: a node thrown against the wall is braked, so it
+/// spins slower than the same node in a twin without contact.
+#[test]
+fn wall_friction_brakes_rotation() {
+    big_stack(|| {
+        let mut cfg = Config::paper(false);
+        cfg.sim.elements = 64;
+        cfg.sim.initial = drilltwin::shared::config::Initial::Steady;
+        let mut free = twin::<64>(&cfg);
+        let mut touched = free.clone();
+        let i = 20;
+        let clearance = free.model().wall[i].unwrap().clearance;
+        let (mut spin_free, mut spin_touch, mut contact_steps) = (0.0, 0.0, 0);
+        for k in 0..3000 {
+            if k % 200 == 0 {
+                touched.perturb_lateral(i, [clearance + 0.0005, 0.0], [0.2, 0.0]);
+            }
+            let inp = SurfaceInput::new(free.time() + free.dt(), OMEGA, 140e3, false);
+            free.step(&inp);
+            touched.step(&inp);
+            spin_free += free.node(i).unwrap().speed_rad_s;
+            let n = touched.node(i).unwrap();
+            spin_touch += n.speed_rad_s;
+            if n.contact_n > 0.0 {
+                contact_steps += 1;
+            }
+        }
+        println!(
+            "node {i}: mean spin free {:.4} rad/s, with wall contact {:.4} rad/s ({contact_steps} contact steps)",
+            spin_free / 3000.0,
+            spin_touch / 3000.0
+        );
+        assert!(contact_steps > 0);
+        assert!(
+            spin_touch < spin_free - 1e-3,
+            "wall friction must brake the spinning node"
+        );
+    });
+}
+
+/// Item 6: the bit stays stuck while the torque on it is below T_s and breaks free above it.
+#[test]
+fn bit_sticks_below_static_limit_and_breaks_free_above() {
+    big_stack(|| {
+        let mut cfg = Config::paper(false);
+        cfg.sim.elements = 64;
+        cfg.sim.dt_s = 1e-3;
+        let t_s = cfg.bit_rock.mu_s * 140e3 * cfg.bit_rock.bit_diameter_mm * 1e-3 / 2.0;
+        let mut t = twin::<64>(&cfg);
+        // Slow top speed (5 rpm): the string winds up quasi-statically until the bit breaks free.
+        let w = 5.0 * std::f64::consts::PI / 30.0;
+        let es = run(&mut t, 20_000, w, 140e3, false, 1);
+        let first_slip = es
+            .iter()
+            .position(|e| e.stuck == 0)
+            .expect("the bit never broke free");
+        assert!(first_slip > 100, "broke free at once");
+        for e in &es[..first_slip] {
+            assert!(
+                e.bit_torque_nm.abs() <= t_s * (1.0 + 1e-9),
+                "stuck bit carried {} > T_s {t_s}",
+                e.bit_torque_nm
+            );
+            assert!(e.bit_speed_rad_s.abs() < 1e-6);
+        }
+        // It breaks loose when the holding torque reaches T_s (bit force ≈ W0 here).
+        let before = es[first_slip - 1].bit_torque_nm;
+        let bf = es[first_slip - 1].bit_force_n;
+        let t_s_dyn = cfg.bit_rock.mu_s * bf * cfg.bit_rock.bit_diameter_mm * 1e-3 / 2.0;
+        println!(
+            "breaks free at t = {:.3} s with holding torque {before:.1} N·m (T_s = {t_s_dyn:.1})",
+            es[first_slip].time_s
+        );
+        assert!((before - t_s_dyn).abs() < 0.02 * t_s_dyn);
+        assert!(es[first_slip].bit_speed_rad_s > 0.0);
+    });
+}
+
+/// Item 8: the same config and input sequence give bit-identical outputs.
+#[test]
+fn deterministic_bit_identical() {
+    big_stack(|| {
+        for solver in [Solver::Direct, Solver::NodeIteration] {
+            let mut cfg = Config::paper(true);
+            cfg.sim.elements = 64;
+            cfg.sim.solver = solver;
+            let mut a = twin::<64>(&cfg);
+            let mut b = twin::<64>(&cfg);
+            a.perturb_lateral(30, [0.01, 0.0], [0.3, 0.1]);
+            b.perturb_lateral(30, [0.01, 0.0], [0.3, 0.1]);
+            for k in 1..=15_000u64 {
+                let x = k as f64 * 1e-4;
+                let inp = SurfaceInput::new(
+                    x,
+                    OMEGA * (1.0 + 0.1 * (x * 3.0).sin()),
+                    140e3,
+                    k % 7000 < 5000,
+                );
+                let ea = a.step(&inp);
+                let eb = b.step(&inp);
+                assert_eq!(bytes(&ea), bytes(&eb), "diverged at step {k}");
+            }
+        }
+    });
+}
+
+fn bytes(e: &drilltwin::kernel::Estimate) -> Vec<u8> {
+    let mut v = Vec::new();
+    for x in [
+        e.time_s,
+        e.bit_speed_rad_s,
+        e.bit_torque_nm,
+        e.bit_force_n,
+        e.surface_torque_nm,
+        e.hook_load_n,
+        e.max_contact_force_n,
+        e.severity,
+        e.residual,
+        e.bit_twist_rad,
+        e.bit_angular_accel_rad_s2,
+    ] {
+        v.extend_from_slice(&x.to_bits().to_le_bytes());
+    }
+    v.extend_from_slice(&e.health.0.to_le_bytes());
+    v.extend_from_slice(&e.sweeps.to_le_bytes());
+    v.push(e.stuck);
+    v
+}
+
+fn all_finite(e: &drilltwin::kernel::Estimate) -> bool {
+    [
+        e.time_s,
+        e.input_time_s,
+        e.surface_speed_rad_s,
+        e.hwdp_top_speed_rad_s,
+        e.bha_top_speed_rad_s,
+        e.bit_speed_rad_s,
+        e.bit_angular_accel_rad_s2,
+        e.bit_twist_rad,
+        e.bit_torque_nm,
+        e.bit_force_n,
+        e.bit_axial_velocity_m_s,
+        e.surface_torque_nm,
+        e.hook_load_n,
+        e.max_contact_force_n,
+        e.max_contact_depth_m,
+        e.severity,
+        e.residual,
+    ]
+    .iter()
+    .all(|x| x.is_finite())
+}
+
+/// Item 9: a stream with NaN, ±inf, negative and absurd values never panics, never yields a
+/// non-finite output, and each rejected field is flagged (and its last good value held).
+#[test]
+fn bad_input_is_flagged_held_and_never_escapes() {
+    big_stack(|| {
+        let mut cfg = Config::paper(true);
+        cfg.sim.elements = 32;
+        let mut t = twin::<32>(&cfg);
+        let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1.0, 1e300];
+        let mut k = 0u64;
+        let mut time = 0.0;
+        for round in 0..200 {
+            for &v in &bad {
+                k += 1;
+                time += 1e-4;
+                let good = SurfaceInput::new(time, OMEGA, 140e3, true);
+                // one bad field at a time, cycling through the fields
+                let mut inp = good;
+                let field = (round + k as usize) % 5;
+                let expect = match field {
+                    0 => {
+                        inp.surface_speed_rad_s = v;
+                        Health::HELD_SPEED
+                    }
+                    1 => {
+                        inp.wob_setpoint_n = v;
+                        Health::HELD_WOB
+                    }
+                    2 => {
+                        inp.surface_torque_nm = if v == -1.0 { -1e12 } else { v };
+                        inp.valid = Channels(inp.valid.0 | Channels::TORQUE);
+                        Health::HELD_TORQUE
+                    }
+                    3 => {
+                        inp.hook_load_n = v;
+                        inp.valid = Channels(inp.valid.0 | Channels::HOOK_LOAD);
+                        Health::HELD_HOOK_LOAD
+                    }
+                    _ => {
+                        inp.time_s = if v == -1.0 || v == 1e300 { -5.0 } else { v };
+                        Health::HELD_TIME
+                    }
+                };
+                let e = t.step(&inp);
+                assert!(
+                    all_finite(&e),
+                    "non-finite output for field {field} = {v}: {e:?}"
+                );
+                assert!(
+                    e.health.has(expect),
+                    "field {field} = {v} not flagged: {:#x}",
+                    e.health.0
+                );
+                assert!(e.health.has(Health::INPUT_REJECTED));
+                if field == 0 {
+                    assert_eq!(e.surface_speed_rad_s, OMEGA, "speed not held");
+                }
+            }
+            // and a good sample clears the flags
+            time += 1e-4;
+            let mut g = SurfaceInput::new(time, OMEGA, 140e3, true);
+            g.valid = Channels::all();
+            g.hook_load_n = 1.4e6;
+            g.surface_torque_nm = 5e3;
+            let e = t.step(&g);
+            assert!(!e.health.has(Health::INPUT_REJECTED), "{:#x}", e.health.0);
+        }
+        // Every channel invalid: all held, none rejected, still finite.
+        let mut none = SurfaceInput::new(time + 1e-4, f64::NAN, f64::NAN, true);
+        none.valid = Channels(0);
+        let e = t.step(&none);
+        assert!(all_finite(&e));
+        assert!(
+            e.health.has(Health::HELD_SPEED)
+                && e.health.has(Health::HELD_WOB)
+                && !e.health.has(Health::INPUT_REJECTED)
+        );
+    });
+}
+
+/// A non-finite state (forced by an absurd perturbation) is detected, flagged, and the twin
+/// recovers to its defined steady state; NaN never reaches an output.
+#[test]
+fn non_finite_state_recovers() {
+    big_stack(|| {
+        let mut cfg = Config::paper(false);
+        cfg.sim.elements = 32;
+        let mut t = twin::<32>(&cfg);
+        run(&mut t, 1000, OMEGA, 140e3, false, 1000);
+        t.perturb_lateral(5, [1e300, 1e300], [1e300, -1e300]);
+        let mut recovered = false;
+        for _ in 0..2000 {
+            let e = t.step(&SurfaceInput::new(t.time() + t.dt(), OMEGA, 140e3, false));
+            assert!(all_finite(&e), "{e:?}");
+            recovered |= e.health.has(Health::STATE_RECOVERED);
+        }
+        assert!(recovered, "the non-finite state was not flagged");
+        let e = t.estimate();
+        assert!(
+            (e.hook_load_n / 1e3 - 1422.3).abs() < 20.0,
+            "not back to a sane state: {e:?}"
+        );
+        let bit = t.probe(Probe::Bit);
+        assert!(bit.speed_rad_s.is_finite());
+    });
+}
