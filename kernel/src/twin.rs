@@ -19,7 +19,7 @@
 use drilltwin_shared::config::{Config, ConfigError, GeometricUpdate, Initial, Solver};
 use drilltwin_shared::wire::{Channels, Estimate, Health, SurfaceInput};
 
-use crate::bit::{Axial, History};
+use crate::bit::{self, Axial, History};
 use crate::contact::ContactForce;
 use crate::element;
 use crate::estimator::Severity;
@@ -761,6 +761,50 @@ impl<const N: usize> Twin<N> {
     /// History of node i's torsional DOF.
     pub(crate) fn to_hist(&self, i: usize) -> History {
         self.to.history(i)
+    }
+
+    /// Node-local axial solve of the bit (rock spring / applied force) for the displacement
+    /// `above` of the node above it. Returns (displacement, bit force).
+    pub(crate) fn bit_axial_local(&self, above: f64) -> (f64, f64) {
+        let b = N - 1;
+        let rhs = self.work.ax_r[b] - self.sys.ax_hat.o[b] * above;
+        let l = self.loads;
+        bit::solve_axial(
+            self.model.bit_axial,
+            &self.nm,
+            self.sys.ax_hat.d[b],
+            rhs,
+            self.ax_hist(b),
+            l.rock_u,
+            l.harmonic,
+            l.w_applied,
+        )
+    }
+
+    /// The bit force used in the bit torque: dynamic (current iterate) or the applied W(t).
+    pub(crate) fn torque_wob(&self) -> f64 {
+        if self.model.dynamic_wob {
+            self.work.bit_force
+        } else {
+            self.loads.w_applied
+        }
+    }
+
+    /// Node-local stick/slip solve of the bit (MODEL.md §4) for the twist `above` of the node
+    /// above it and bit force `w`.
+    pub(crate) fn bit_torsion_local(&self, above: f64, w: f64) -> bit::TorsionResult {
+        let b = N - 1;
+        let rhs = self.work.to_r[b] - self.sys.to_hat.o[b] * above;
+        bit::solve_torsion(
+            &self.model.bit,
+            &self.nm,
+            self.sys.to_hat.d[b],
+            rhs,
+            self.to_hist(b),
+            self.loads.omega,
+            w,
+            self.stuck,
+        )
     }
 
     /// Lateral velocity at node i for a trial displacement.

@@ -27,66 +27,49 @@ impl<const N: usize> Twin<N> {
             k += 1;
             let mut delta = [0.0f64; 2];
 
-            // Axial chain.
+            // Axial chain, with the rock spring's tangent on the bit row while it is active.
             let h_ax = self.ax_hist(b);
-            let h = self.to_hist(b);
+            let (_, f_now) = self.bit_axial_local(self.work.ax_x[b - 1]);
             let d = &mut self.work.scratch_a;
             let r = &mut self.work.scratch_b;
             *d = self.sys.ax_hat.d;
             *r = self.work.ax_r;
-            {
-                let bb = self.work.ax_r[b] - self.sys.ax_hat.o[b] * self.work.ax_x[b - 1];
-                let l = self.loads;
-                let h = h_ax;
-                let (_, f) = bit::solve_axial(
-                    self.model.bit_axial,
-                    &nm,
-                    self.sys.ax_hat.d[b],
-                    bb,
-                    h,
-                    l.rock_u,
-                    l.harmonic,
-                    l.w_applied,
-                );
-                match self.model.bit_axial {
-                    bit::Axial::RockSpring { stiffness, damping } if f > 0.0 => {
-                        let kt = stiffness + damping * nm.a1;
-                        let c0 = -stiffness * l.rock_u
-                            + damping * (-nm.a1 * h.u - nm.a4 * h.v - nm.a5 * h.a)
-                            + l.harmonic;
-                        d[b] += kt;
-                        r[b] -= c0;
-                    }
-                    bit::Axial::RockSpring { .. } => {}
-                    bit::Axial::Force => r[b] -= l.w_applied,
+            let l = self.loads;
+            match self.model.bit_axial {
+                bit::Axial::RockSpring { stiffness, damping } if f_now > 0.0 => {
+                    let kt = stiffness + damping * nm.a1;
+                    let c0 = -stiffness * l.rock_u
+                        + damping * (-nm.a1 * h_ax.u - nm.a4 * h_ax.v - nm.a5 * h_ax.a)
+                        + l.harmonic;
+                    d[b] += kt;
+                    r[b] -= c0;
                 }
+                bit::Axial::RockSpring { .. } => {}
+                bit::Axial::Force => r[b] -= l.w_applied,
             }
-            let x = &mut self.work.scratch_c;
-            thomas(d, &self.sys.ax_hat.o, r, None, x, &mut self.work.scratch_d);
+            thomas(
+                d,
+                &self.sys.ax_hat.o,
+                r,
+                None,
+                &mut self.work.scratch_c,
+                &mut self.work.scratch_d,
+            );
             // Node-local correction of the bit at the new neighbour values, so the accepted state
             // always agrees with the bit's contact state (exact for the piecewise-linear spring).
-            {
-                let bb = self.work.ax_r[b] - self.sys.ax_hat.o[b] * x[b - 1];
-                let l = self.loads;
-                let (u, f) = bit::solve_axial(
-                    self.model.bit_axial,
-                    &nm,
-                    self.sys.ax_hat.d[b],
-                    bb,
-                    h_ax,
-                    l.rock_u,
-                    l.harmonic,
-                    l.w_applied,
-                );
-                x[b] = u;
-                self.work.bit_force = f;
-            }
+            let (u, f) = self.bit_axial_local(self.work.scratch_c[b - 1]);
+            self.work.scratch_c[b] = u;
+            self.work.bit_force = f;
             for i in 0..N {
-                delta[0] = delta[0].max(libm::fabs(x[i] - self.work.ax_x[i]));
+                delta[0] = delta[0].max(libm::fabs(self.work.scratch_c[i] - self.work.ax_x[i]));
             }
-            self.work.ax_x = *x;
+            self.work.ax_x = self.work.scratch_c;
 
-            // Torsional chain.
+            // Torsional chain: contact friction rates on the diagonals; a stuck bit is a fixed
+            // row, a slipping bit adds the slope of the velocity-weakening torque.
+            let w = self.torque_wob();
+            let h = self.to_hist(b);
+            let res = self.bit_torsion_local(self.work.to_x[b - 1], w);
             let d = &mut self.work.scratch_a;
             let r = &mut self.work.scratch_b;
             *d = self.sys.to_hat.d;
@@ -105,22 +88,6 @@ impl<const N: usize> Twin<N> {
                     }
                 }
             }
-            let bb = self.work.to_r[b] - self.sys.to_hat.o[b] * self.work.to_x[b - 1];
-            let w = if self.model.dynamic_wob {
-                self.work.bit_force
-            } else {
-                self.loads.w_applied
-            };
-            let res = bit::solve_torsion(
-                &self.model.bit,
-                &nm,
-                self.sys.to_hat.d[b],
-                bb,
-                h,
-                self.loads.omega,
-                w,
-                self.stuck,
-            );
             let fixed = if res.stuck {
                 Some(res.phi)
             } else {
@@ -130,30 +97,24 @@ impl<const N: usize> Twin<N> {
                 r[b] += -res.torque + slope * res.phi;
                 None
             };
-            let x = &mut self.work.scratch_c;
-            thomas(d, &self.sys.to_hat.o, r, fixed, x, &mut self.work.scratch_d);
+            thomas(
+                d,
+                &self.sys.to_hat.o,
+                r,
+                fixed,
+                &mut self.work.scratch_c,
+                &mut self.work.scratch_d,
+            );
             // Node-local stick/slip correction of the bit at the new neighbour values: accepted
             // twist, torque and stick state always agree, and a changed decision shows in ε.
-            {
-                let bb = self.work.to_r[b] - self.sys.to_hat.o[b] * x[b - 1];
-                let res = bit::solve_torsion(
-                    &self.model.bit,
-                    &nm,
-                    self.sys.to_hat.d[b],
-                    bb,
-                    h,
-                    self.loads.omega,
-                    w,
-                    self.stuck,
-                );
-                x[b] = res.phi;
-                self.work.bit_torque = res.torque;
-                self.work.bit_stuck = res.stuck;
-            }
+            let res = self.bit_torsion_local(self.work.scratch_c[b - 1], w);
+            self.work.scratch_c[b] = res.phi;
+            self.work.bit_torque = res.torque;
+            self.work.bit_stuck = res.stuck;
             for i in 0..N {
-                delta[1] = delta[1].max(libm::fabs(x[i] - self.work.to_x[i]));
+                delta[1] = delta[1].max(libm::fabs(self.work.scratch_c[i] - self.work.to_x[i]));
             }
-            self.work.to_x = *x;
+            self.work.to_x = self.work.scratch_c;
 
             // Lateral chain.
             if self.lateral_live {

@@ -16,7 +16,6 @@
 //! the last iterate is accepted and the caller flags the step (§8.4).
 
 use super::V4;
-use crate::bit;
 use crate::twin::Twin;
 
 /// Local Newton steps for a contact node's lateral solve.
@@ -57,51 +56,25 @@ impl<const N: usize> Twin<N> {
         let is_bit = i == N - 1;
 
         // Axial.
-        let b = self.work.ax_r[i] - self.sys.ax_hat.off_mul(&self.work.ax_x, i);
-        let d = self.sys.ax_hat.d[i];
         let u = if is_bit {
-            let l = self.loads;
-            let (u, f) = bit::solve_axial(
-                self.model.bit_axial,
-                &nm,
-                d,
-                b,
-                self.ax_hist(i),
-                l.rock_u,
-                l.harmonic,
-                l.w_applied,
-            );
+            let (u, f) = self.bit_axial_local(self.work.ax_x[i - 1]);
             self.work.bit_force = f;
             u
         } else {
-            b / d
+            (self.work.ax_r[i] - self.sys.ax_hat.off_mul(&self.work.ax_x, i)) / self.sys.ax_hat.d[i]
         };
         delta[0] = delta[0].max(libm::fabs(u - self.work.ax_x[i]));
         self.work.ax_x[i] = u;
 
         // Torsion.
-        let b = self.work.to_r[i] - self.sys.to_hat.off_mul(&self.work.to_x, i);
-        let d = self.sys.to_hat.d[i];
         let phi = if is_bit {
-            let w = if self.model.dynamic_wob {
-                self.work.bit_force
-            } else {
-                self.loads.w_applied
-            };
-            let r = bit::solve_torsion(
-                &self.model.bit,
-                &nm,
-                d,
-                b,
-                self.to_hist(i),
-                self.loads.omega,
-                w,
-                self.stuck,
-            );
+            let r = self.bit_torsion_local(self.work.to_x[i - 1], self.torque_wob());
             self.work.bit_torque = r.torque;
             self.work.bit_stuck = r.stuck;
             r.phi
         } else {
+            let b = self.work.to_r[i] - self.sys.to_hat.off_mul(&self.work.to_x, i);
+            let d = self.sys.to_hat.d[i];
             match self.model.wall[i] {
                 Some(wall) if self.work.contact[i].normal > 0.0 => {
                     let normal = self.work.contact[i].normal;
