@@ -2,7 +2,14 @@
 //!
 //! * `drilltwin config` — print the full default configuration as commented TOML;
 //! * `drilltwin simulate` — the paper's case end to end (conventional vs composite BHA):
-//!   time series, summary, the paper's figures and the side-by-side table.
+//!   time series, summary, the paper's figures and the side-by-side table;
+//! * `drilltwin run` — the live soft sensor on a built-in synthetic rig stream: a kernel child
+//!   process (restarted if it dies) plus the host ([`crate::run_cmd`]);
+//! * `drilltwin kernel` — the kernel-runner process ([`crate::kernel_cmd`]);
+//! * `drilltwin host` — stream a CSV file or a WITS0 feed to a kernel ([`crate::host_cmd`],
+//!   [`crate::sources`]);
+//! * `drilltwin synth` — write a synthetic rig stream with its truth ([`crate::synth`]);
+//! * `drilltwin replay` / `drilltwin export` — re-run or export a recording ([`crate::replay`]).
 //!
 //! Exit codes: 0 success, 2 bad configuration or arguments, 1 any other failure.
 
@@ -10,8 +17,22 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
+use std::time::Duration;
+
+use anyhow::Context;
+use drilltwin_shared::Config;
+use drilltwin_shared::config::fnv1a64;
+
 use crate::config_file::{self, Bha, ConfigFileError};
+use crate::host_cmd::{self, HostCmd};
+use crate::ipc::WaitStrategy;
+use crate::kernel_cmd::{self, KernelCmd};
+use crate::replay;
+use crate::run_cmd::{self, RunCmd};
+use crate::runner::Interpolation;
 use crate::simulate::{SimulateOptions, simulate, table};
+use crate::sources::{self, Pace, SourceSpec};
+use crate::synth::{self, SynthOptions};
 
 /// drilltwin — an onboard digital twin of a rotating drill string.
 #[derive(Debug, Parser)]
@@ -31,6 +52,48 @@ pub enum BhaChoice {
     Composite,
     /// Both, side by side.
     Both,
+}
+
+/// How the IPC loops wait when idle (`--wait`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum WaitChoice {
+    /// Busy-poll (lowest latency, burns a core).
+    Busy,
+    /// Spin 200 µs, then block on the wake-up event (default).
+    Spin,
+}
+
+impl WaitChoice {
+    fn strategy(self) -> WaitStrategy {
+        match self {
+            WaitChoice::Busy => WaitStrategy::BusyPoll,
+            WaitChoice::Spin => WaitStrategy::default(),
+        }
+    }
+    fn arg(self) -> &'static str {
+        match self {
+            WaitChoice::Busy => "busy",
+            WaitChoice::Spin => "spin",
+        }
+    }
+}
+
+/// Between-sample input of the kernel (`--interp`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum InterpChoice {
+    /// Linear between samples (default).
+    Linear,
+    /// Zero-order hold.
+    Hold,
+}
+
+impl From<InterpChoice> for Interpolation {
+    fn from(c: InterpChoice) -> Self {
+        match c {
+            InterpChoice::Linear => Interpolation::Linear,
+            InterpChoice::Hold => Interpolation::Hold,
+        }
+    }
 }
 
 /// Subcommands.
@@ -64,6 +127,148 @@ pub enum Command {
         /// Do not draw the PNG figures.
         #[arg(long)]
         no_plots: bool,
+    },
+    /// Run the live soft sensor on a built-in synthetic rig stream of the configured well:
+    /// kernel child process + host, as fast as possible; prints a summary.
+    Run {
+        /// Configuration file (TOML); default: the embedded paper's case.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Rig time to stream, s.
+        #[arg(long, default_value_t = 60.0)]
+        duration: f64,
+        /// Output folder (estimates.csv, session.rec, truth.csv).
+        #[arg(long, default_value = "./drilltwin-run")]
+        out: PathBuf,
+        /// Sample rate of the synthetic stream, Hz.
+        #[arg(long, default_value_t = 100.0)]
+        rate_hz: f64,
+        /// Noise seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Relative perturbation of the truth twin's bit-rock parameters.
+        #[arg(long, default_value_t = 0.0)]
+        perturb: f64,
+        /// Wait strategy of both processes.
+        #[arg(long, value_enum, default_value = "spin")]
+        wait: WaitChoice,
+    },
+    /// The kernel runner: owns one twin (built from the configuration the host sends), steps it
+    /// on rig time and publishes estimates over iceoryx2. Ends on SIGINT/SIGTERM.
+    Kernel {
+        /// Accept only this configuration (hosts sending another are rejected).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// IPC instance name (host and kernel must agree).
+        #[arg(long, default_value = "default")]
+        instance: String,
+        /// Pin the runner thread to this CPU (a warning if not permitted).
+        #[arg(long)]
+        cpu: Option<usize>,
+        /// Run under SCHED_FIFO at this priority (a warning if not permitted).
+        #[arg(long)]
+        fifo: Option<i32>,
+        /// Idle wait strategy.
+        #[arg(long, value_enum, default_value = "spin")]
+        wait: WaitChoice,
+        /// Between-sample input.
+        #[arg(long, value_enum, default_value = "linear")]
+        interp: InterpChoice,
+        /// Publish every N steps (default: from sim.output_hz of the host's configuration).
+        #[arg(long)]
+        publish_every: Option<u32>,
+    },
+    /// Stream surface data to a kernel and write its estimates.
+    Host {
+        /// FILE.csv | wits0:tcp://HOST:PORT | wits0:listen://ADDR:PORT | wits0:- (stdin).
+        #[arg(long)]
+        input: SourceSpec,
+        /// Configuration file (TOML) sent to the kernel; default: the embedded paper's case.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Estimates CSV (display units).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Recording file.
+        #[arg(long)]
+        record: Option<PathBuf>,
+        /// File replay pace: rig | xN | max.
+        #[arg(long, default_value = "rig")]
+        pace: Pace,
+        /// WITS0: stamp frame k at k / R s (default: the receive clock).
+        #[arg(long)]
+        rate_hz: Option<f64>,
+        /// IPC instance name.
+        #[arg(long, default_value = "default")]
+        instance: String,
+        /// Idle wait strategy.
+        #[arg(long, value_enum, default_value = "spin")]
+        wait: WaitChoice,
+        /// Give up if no kernel serves the session within this many seconds (0: wait forever).
+        #[arg(long, default_value_t = 10.0)]
+        connect_timeout: f64,
+        /// No live line.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Write a synthetic rig stream (truth twin + sensor noise) with the true downhole channels.
+    Synth {
+        /// Configuration file (TOML); default: the embedded paper's case.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "csv")]
+        format: synth::Format,
+        /// Output file (default: stdout). For WITS0 the truth goes to FILE.truth.csv.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Sample rate, Hz.
+        #[arg(long, default_value_t = 100.0)]
+        rate_hz: f64,
+        /// Rig time, s (default: sim.duration_s).
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Noise seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Relative perturbation of the truth twin's bit-rock parameters.
+        #[arg(long, default_value_t = 0.0)]
+        perturb: f64,
+    },
+    /// Re-run a recording and compare against its estimates.
+    Replay {
+        /// The recording.
+        rec: PathBuf,
+        /// In-process (Resampler + twin) instead of a kernel process.
+        #[arg(long)]
+        inproc: bool,
+        /// Between-sample input the recorded kernel used.
+        #[arg(long, value_enum, default_value = "linear")]
+        interp: InterpChoice,
+        /// Publish interval the recorded kernel used (default: from the configuration).
+        #[arg(long)]
+        publish_every: Option<u32>,
+    },
+    /// Export a recording's estimates.
+    Export {
+        /// The recording.
+        rec: PathBuf,
+        /// CSV (the only format).
+        #[arg(long, required = true)]
+        csv: bool,
+        /// Output file (default: stdout).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Measure host → kernel → host round-trip latency over iceoryx2 (kernel loop on a thread).
+    #[command(hide = true)]
+    Latency {
+        /// Round trips.
+        #[arg(long, default_value_t = 100_000)]
+        n: usize,
+        /// Wait strategy.
+        #[arg(long, value_enum, default_value = "spin")]
+        wait: WaitChoice,
     },
 }
 
@@ -159,5 +364,210 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             println!("outputs in {}", out.display());
             Ok(())
         }
+        Command::Run {
+            config,
+            duration,
+            out,
+            rate_hz,
+            seed,
+            perturb,
+            wait,
+        } => {
+            let (cfg, _) = load_compiled(config.as_deref())?;
+            let stop = kernel_cmd::stop_flag()?;
+            run_cmd::run(
+                &RunCmd {
+                    config: cfg,
+                    synth: SynthOptions {
+                        rate_hz,
+                        duration_s: duration,
+                        seed,
+                        perturb,
+                    },
+                    out: Some(out),
+                    wait: wait.strategy(),
+                    wait_arg: wait.arg(),
+                },
+                stop,
+            )
+        }
+        Command::Kernel {
+            config,
+            instance,
+            cpu,
+            fifo,
+            wait,
+            interp,
+            publish_every,
+        } => {
+            let locked = match config {
+                Some(p) => {
+                    let (cfg, _) = load_compiled(Some(&p))?;
+                    let blob = kernel_cmd::encode_config(&cfg)?;
+                    Some((cfg, fnv1a64(&blob)))
+                }
+                None => None,
+            };
+            let stop = kernel_cmd::stop_flag()?;
+            let cmd = KernelCmd {
+                instance,
+                locked,
+                cpu,
+                fifo,
+                wait: wait.strategy(),
+                interpolation: interp.into(),
+                publish_every,
+                max_gap_s: replay::MAX_GAP_S,
+            };
+            eprintln!(
+                "kernel: instance {:?}, pid {}",
+                cmd.instance,
+                std::process::id()
+            );
+            let r = kernel_cmd::run(&cmd, stop)?;
+            for w in &r.realtime_warnings {
+                eprintln!("warning: {w}");
+            }
+            eprintln!("{}", kernel_cmd::summary_line(&r));
+            Ok(())
+        }
+        Command::Host {
+            input,
+            config,
+            out,
+            record,
+            pace,
+            rate_hz,
+            instance,
+            wait,
+            connect_timeout,
+            quiet,
+        } => {
+            let (cfg, _) = load_compiled(config.as_deref())?;
+            let stop = kernel_cmd::stop_flag()?;
+            let mut src = sources::open(&input, pace, rate_hz)?;
+            let cmd = HostCmd {
+                instance,
+                config: cfg,
+                out_csv: out,
+                record,
+                wait: wait.strategy(),
+                connect_timeout: (connect_timeout > 0.0)
+                    .then(|| Duration::from_secs_f64(connect_timeout)),
+                live: !quiet,
+            };
+            let s = host_cmd::run(&cmd, src.as_mut(), &mut |_| {}, stop)?;
+            eprintln!("{}", s.accounting());
+            if s.report.stopped {
+                eprintln!("stopped by signal");
+            } else if !s.all_accounted() {
+                anyhow::bail!("not every sample/estimate is accounted for");
+            }
+            Ok(())
+        }
+        Command::Synth {
+            config,
+            format,
+            out,
+            rate_hz,
+            duration,
+            seed,
+            perturb,
+        } => {
+            let (cfg, _) = load_compiled(config.as_deref())?;
+            let o = SynthOptions {
+                rate_hz,
+                duration_s: duration.unwrap_or(cfg.sim.duration_s),
+                seed,
+                perturb,
+            };
+            let s = match &out {
+                Some(p) => {
+                    let mut f = std::io::BufWriter::new(
+                        std::fs::File::create(p)
+                            .with_context(|| format!("cannot create {}", p.display()))?,
+                    );
+                    let mut truth = match format {
+                        synth::Format::Wits0 => {
+                            let tp = p.with_extension("truth.csv");
+                            Some(std::io::BufWriter::new(
+                                std::fs::File::create(&tp)
+                                    .with_context(|| format!("cannot create {}", tp.display()))?,
+                            ))
+                        }
+                        synth::Format::Csv => None,
+                    };
+                    synth::write(
+                        &cfg,
+                        &o,
+                        format,
+                        &mut f,
+                        truth.as_mut().map(|t| t as &mut dyn std::io::Write),
+                    )?
+                }
+                None => {
+                    let mut so = std::io::stdout().lock();
+                    synth::write(&cfg, &o, format, &mut so, None)?
+                }
+            };
+            eprintln!("synth: {} samples", s.samples);
+            Ok(())
+        }
+        Command::Replay {
+            rec,
+            inproc,
+            interp,
+            publish_every,
+        } => {
+            let r = replay::replay(&rec, inproc, interp.into(), publish_every)?;
+            println!("{}", r.summary());
+            if !r.diff.identical() && r.caveats.is_empty() {
+                anyhow::bail!("replay differs although version and configuration match");
+            }
+            Ok(())
+        }
+        Command::Export { rec, csv: _, out } => {
+            let s = replay::export(&rec, out.as_deref())?;
+            eprintln!(
+                "exported {} estimates ({} other records, {} bad){}",
+                s.estimates,
+                s.other_records,
+                s.bad_records,
+                if s.problems.is_empty() {
+                    String::new()
+                } else {
+                    format!("; problems: {}", s.problems.join("; "))
+                }
+            );
+            Ok(())
+        }
+        Command::Latency { n, wait } => {
+            let s = crate::live::measure_round_trip(n, wait.strategy())?;
+            println!(
+                "round trip host -> kernel -> host ({:?}), n = {}: p50 {:.2} us, p99 {:.2} us, p99.9 {:.2} us, max {:.2} us",
+                wait.strategy(),
+                s.n,
+                s.p50 as f64 / 1e3,
+                s.p99 as f64 / 1e3,
+                s.p999 as f64 / 1e3,
+                s.max as f64 / 1e3
+            );
+            Ok(())
+        }
     }
+}
+
+/// Load a configuration (or the embedded default) and check its element count is compiled.
+fn load_compiled(path: Option<&std::path::Path>) -> Result<(Config, String), ConfigFileError> {
+    let (cfg, origin) = config_file::load(path)?;
+    if !drilltwin_shared::config::COMPILED_ELEMENTS.contains(&cfg.sim.elements) {
+        return Err(ConfigFileError::Invalid {
+            origin,
+            error: drilltwin_shared::ConfigError::ElementsMismatch {
+                configured: cfg.sim.elements,
+                compiled: 0,
+            },
+        });
+    }
+    Ok((cfg, origin))
 }

@@ -4,18 +4,26 @@
 //! of the paper's case ([`simulate`]), rig-data ingest ([`ingest`]: CSV, WITS0), recording and
 //! replay ([`record`]), spectra and summary metrics ([`analysis`]), the paper's figures
 //! ([`plot`]) and the live soft sensor over iceoryx2 shared memory ([`ipc`], [`runner`] on the
-//! kernel side, [`live`] on the host side).
+//! kernel side, [`live`] on the host side) with its processes: [`kernel_cmd`] (`drilltwin
+//! kernel`), [`host_cmd`] + [`sources`] (`drilltwin host`), [`run_cmd`] (`drilltwin run`),
+//! [`synth`] (synthetic rig streams) and [`replay`] (re-running recordings).
 //! Nothing about the physics lives here: every run calls `drilltwin_kernel::Twin::step`.
 
 pub mod analysis;
 pub mod cli;
 pub mod config_file;
+pub mod host_cmd;
 pub mod ingest;
 pub mod ipc;
+pub mod kernel_cmd;
 pub mod live;
 pub mod plot;
 pub mod record;
+pub mod replay;
+pub mod run_cmd;
 pub mod runner;
 pub mod simulate;
+pub mod sources;
+pub mod synth;
 pub mod timeseries;
 pub mod twin_any;

@@ -394,12 +394,15 @@ impl<H: HostHandler> Host<'_, H> {
         self.handler.on_estimate(e);
     }
 
-    /// Publish what credit allows; returns true if anything was sent.
+    /// Publish what credit allows; returns true if anything was sent. A source that has
+    /// nothing yet sets `due` to when it expects its next sample.
     fn publish(
         &mut self,
-        samples: &mut dyn Iterator<Item = SurfaceSample>,
+        samples: &mut dyn SampleSource,
         exhausted: &mut bool,
+        due: &mut Option<Instant>,
     ) -> Result<bool, IpcError> {
+        *due = None;
         while self.ring.front().is_some_and(|s| s.seq < self.ack) {
             self.ring.pop_front();
             self.resend_idx = self.resend_idx.saturating_sub(1);
@@ -424,9 +427,16 @@ impl<H: HostHandler> Host<'_, H> {
                 break;
             }
             self.stalled = false;
-            let Some(mut s) = samples.next() else {
-                *exhausted = true;
-                break;
+            let mut s = match samples.pull() {
+                Pull::Sample(s) => s,
+                Pull::Pending(until) => {
+                    *due = until;
+                    break;
+                }
+                Pull::Done => {
+                    *exhausted = true;
+                    break;
+                }
             };
             s.seq = self.next_seq;
             self.ports.samples.send(s)?;
@@ -465,6 +475,46 @@ pub fn run_host(
 pub fn run_host_with<H: HostHandler>(
     opts: &HostOptions,
     samples: impl Iterator<Item = SurfaceSample>,
+    handler: &mut H,
+    stop: &AtomicBool,
+) -> Result<HostReport, LiveError> {
+    let mut src = IterSource(samples);
+    run_host_source(opts, &mut src, handler, stop)
+}
+
+/// What a [`SampleSource`] has for the host loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Pull {
+    /// The next sample.
+    Sample(SurfaceSample),
+    /// Nothing yet (a paced replay, a socket); ask again, at the latest at the given instant
+    /// (`None`: the host polls at its own pace, at least every heartbeat period).
+    Pending(Option<Instant>),
+    /// The source is exhausted.
+    Done,
+}
+
+/// A non-blocking sample source for [`run_host_source`]: a live feed or a paced replay must
+/// never block the host loop (heartbeats, estimates, liveness run in the same loop).
+pub trait SampleSource {
+    /// The next sample, if one is available now.
+    fn pull(&mut self) -> Pull;
+}
+
+/// Any iterator is a source that is always ready.
+#[derive(Debug)]
+pub struct IterSource<I>(pub I);
+
+impl<I: Iterator<Item = SurfaceSample>> SampleSource for IterSource<I> {
+    fn pull(&mut self) -> Pull {
+        self.0.next().map_or(Pull::Done, Pull::Sample)
+    }
+}
+
+/// [`run_host_with`] for a [`SampleSource`] that may have nothing yet ([`Pull::Pending`]).
+pub fn run_host_source<H: HostHandler>(
+    opts: &HostOptions,
+    samples: &mut dyn SampleSource,
     handler: &mut H,
     stop: &AtomicBool,
 ) -> Result<HostReport, LiveError> {
@@ -510,8 +560,8 @@ pub fn run_host_with<H: HostHandler>(
         resend_idx: 0,
         stalled: false,
     };
-    let mut samples = samples;
     let mut exhausted = false;
+    let mut due: Option<Instant> = None;
     let mut idler = Idler::new(opts.ipc.wait);
     h.heartbeat(peer_state::RUNNING)?;
     loop {
@@ -532,7 +582,7 @@ pub fn run_host_with<H: HostHandler>(
             // Return estimate credit to the runner promptly.
             h.heartbeat(peer_state::RUNNING)?;
         }
-        if h.publish(&mut samples, &mut exhausted)? {
+        if h.publish(samples, &mut exhausted, &mut due)? {
             busy = true;
             h.ports.wake.notify();
         }
@@ -565,7 +615,8 @@ pub fn run_host_with<H: HostHandler>(
         if busy {
             idler.busy();
         } else {
-            idler.idle(&h.ports.wake, h.next_hb)?;
+            let deadline = due.map_or(h.next_hb, |d| d.min(h.next_hb));
+            idler.idle(&h.ports.wake, deadline)?;
         }
     }
     h.rep.kernel_ack = h.ack;

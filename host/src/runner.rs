@@ -48,6 +48,11 @@ pub trait Stepper {
     fn dt_s(&self) -> f64;
     /// Advance one step with the surface state at the step's end time.
     fn step(&mut self, input: &SurfaceInput) -> Estimate;
+    /// The publish interval (in steps) this stepper's configuration asks for, e.g. from
+    /// `sim.output_hz`. `None` (the default): the runner's [`KernelOptions::publish_every`].
+    fn publish_every(&self) -> Option<u32> {
+        None
+    }
 }
 
 /// Builds a fresh [`Stepper`] from a host's configuration blob (a postcard [`drilltwin_shared::Config`]).
@@ -272,8 +277,11 @@ pub struct KernelOptions {
     pub ipc: IpcOptions,
     /// Between-sample input.
     pub interpolation: Interpolation,
-    /// Publish an estimate every `publish_every` steps (≥ 1).
+    /// Publish an estimate every `publish_every` steps (≥ 1), unless the stepper asks for its
+    /// own interval ([`Stepper::publish_every`]).
     pub publish_every: u32,
+    /// Publish every this many steps whatever the stepper asks for (`--publish-every`).
+    pub publish_override: Option<u32>,
     /// Forward time jumps longer than this re-anchor the grid, s.
     pub max_gap_s: f64,
     /// Estimate back-pressure: publish at most this many estimates beyond the host's
@@ -295,6 +303,7 @@ impl Default for KernelOptions {
             ipc: IpcOptions::default(),
             interpolation: Interpolation::default(),
             publish_every: 1,
+            publish_override: None,
             max_gap_s: 60.0,
             estimate_window: Some(ipc::ESTIMATE_BUFFER / 2),
             cpu: None,
@@ -474,6 +483,8 @@ struct Session {
     hash: u64,
     stepper: Box<dyn Stepper>,
     resampler: Resampler,
+    /// Publish every this many steps (the stepper's wish, else the runner option).
+    publish_every: u32,
     next_seq: Option<u64>,
     consumed: u64,
     dropped: u64,
@@ -746,9 +757,16 @@ impl Runner<'_> {
                     m.hash
                 );
                 self.rejected = None;
+                let publish_every = self
+                    .opts
+                    .publish_override
+                    .or(stepper.publish_every())
+                    .unwrap_or(self.opts.publish_every)
+                    .max(1);
                 self.session = Some(Session {
                     id: m.session,
                     hash: m.hash,
+                    publish_every,
                     stepper,
                     resampler: Resampler::new(dt, self.opts.interpolation, self.opts.max_gap_s),
                     next_seq: Some(m.first_seq),
@@ -824,7 +842,7 @@ impl Runner<'_> {
         if sess.pending.is_empty() {
             return Ok(Progress::Idle);
         }
-        let k = u64::from(self.opts.publish_every);
+        let k = u64::from(sess.publish_every);
         let window = self
             .opts
             .estimate_window

@@ -746,19 +746,36 @@ pub const WRITER_COLUMNS: [&str; 8] = [
 /// empty cells. [`CsvSurfaceReader`] reads the output back.
 pub struct CsvSurfaceWriter<W: Write> {
     w: ::csv::Writer<W>,
+    extra: usize,
 }
 
 impl<W: Write> CsvSurfaceWriter<W> {
     /// Start a file: writes the header.
     pub fn new(inner: W) -> Result<Self, CsvError> {
-        let mut w = ::csv::Writer::from_writer(inner);
-        w.write_record(WRITER_COLUMNS)
-            .map_err(|e| CsvError::from_csv(&e))?;
-        Ok(Self { w })
+        Self::with_extra_columns(inner, &[])
     }
 
-    /// Write one sample.
+    /// Start a file with extra columns after [`WRITER_COLUMNS`] (written by
+    /// [`write_with_extra`](Self::write_with_extra)). Give them names the reader does not map to
+    /// a channel (e.g. `true_bit_rpm`), so that reading the file back ignores them.
+    pub fn with_extra_columns(inner: W, extra: &[&str]) -> Result<Self, CsvError> {
+        let mut w = ::csv::Writer::from_writer(inner);
+        w.write_record(WRITER_COLUMNS.iter().chain(extra))
+            .map_err(|e| CsvError::from_csv(&e))?;
+        Ok(Self {
+            w,
+            extra: extra.len(),
+        })
+    }
+
+    /// Write one sample (extra columns, if any, stay empty).
     pub fn write(&mut self, s: &SurfaceSample) -> Result<(), CsvError> {
+        self.write_with_extra(s, &[])
+    }
+
+    /// Write one sample and the values of the extra columns (missing ones are empty cells,
+    /// surplus ones are ignored).
+    pub fn write_with_extra(&mut self, s: &SurfaceSample, extra: &[f64]) -> Result<(), CsvError> {
         let cell = |ch: Channel, f: fn(f64) -> f64| ch.get(s).map(|v| f(v).to_string());
         let row = [
             Some(s.source_time_s.to_string()),
@@ -770,8 +787,13 @@ impl<W: Write> CsvSurfaceWriter<W> {
             cell(Channel::FlowIn, |q| q / L_MIN),
             Channel::ToolOn.get(s).map(|v| (v as u8).to_string()),
         ];
+        let extra = (0..self.extra).map(|i| extra.get(i).map(f64::to_string).unwrap_or_default());
         self.w
-            .write_record(row.iter().map(|c| c.as_deref().unwrap_or("")))
+            .write_record(
+                row.iter()
+                    .map(|c| c.clone().unwrap_or_default())
+                    .chain(extra),
+            )
             .map_err(|e| CsvError::from_csv(&e))
     }
 

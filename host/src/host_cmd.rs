@@ -1,0 +1,365 @@
+//! `drilltwin host` (and the host half of `drilltwin run`): stream a [`CountedSource`] to the
+//! kernel runner with [`crate::live::run_host_source`], and write what comes back.
+//!
+//! Outputs:
+//! * `--out FILE.csv`: one row per estimate in display units (rpm, kN, kN·m), the
+//!   [`crate::timeseries::Row`] columns of `simulate`'s `timeseries.csv`, with `t_s` in rig
+//!   time (the time stamp of the step's input);
+//! * `--record FILE.rec`: a [`crate::record`] recording — header with the configuration blob,
+//!   every sample as sent (`Input`, with the host's seq), every estimate, and events
+//!   ([`EV_KERNEL_LOST`], [`EV_RECONNECTED`], [`EV_ESTIMATE_GAP`]); `drilltwin replay` re-runs it;
+//! * a live line on stderr (bit rpm, stick state, severity, kernel health), throttled: every
+//!   250 ms on a terminal, every 5 s otherwise;
+//! * the final accounting ([`HostSummary::accounting`]): samples read / sent / consumed /
+//!   rejected / dropped with reasons, estimates received / lost.
+
+use std::cell::RefCell;
+use std::fs::File;
+use std::io::{BufWriter, IsTerminal};
+use std::path::PathBuf;
+use std::rc::Rc;
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use drilltwin_shared::units::rad_s_to_rpm;
+use drilltwin_shared::wire::EstimateMsg;
+use drilltwin_shared::{Config, Health};
+
+use crate::ipc::{IpcOptions, WaitStrategy};
+use crate::kernel_cmd::encode_config;
+use crate::live::{HostEvent, HostHandler, HostOptions, HostReport, Pull, SampleSource};
+use crate::record::{Header, Record, Recorder};
+use crate::sources::{CountedSource, SourceStats};
+use crate::timeseries::Row;
+
+/// Recorded event: the kernel was lost (`t_s` = host wall time since start).
+pub const EV_KERNEL_LOST: u32 = 1;
+/// Recorded event: a kernel serves the session again (its twin starts afresh).
+pub const EV_RECONNECTED: u32 = 2;
+/// Recorded event: estimates were lost.
+pub const EV_ESTIMATE_GAP: u32 = 3;
+
+/// The tool version written into recordings.
+pub fn tool_version() -> String {
+    format!("drilltwin {}", env!("CARGO_PKG_VERSION"))
+}
+
+/// Options of one host run.
+#[derive(Debug, Clone)]
+pub struct HostCmd {
+    /// IPC instance.
+    pub instance: String,
+    /// The configuration sent to the kernel.
+    pub config: Config,
+    /// Estimates CSV.
+    pub out_csv: Option<PathBuf>,
+    /// Recording.
+    pub record: Option<PathBuf>,
+    /// Wait strategy.
+    pub wait: WaitStrategy,
+    /// Give up if no kernel serves the session this long (`None`: wait forever).
+    pub connect_timeout: Option<Duration>,
+    /// Print the live line.
+    pub live: bool,
+}
+
+/// The result of one host run.
+#[derive(Debug, Clone)]
+pub struct HostSummary {
+    /// The host loop's accounting.
+    pub report: HostReport,
+    /// The source's counters.
+    pub source: SourceStats,
+    /// Wall time, s.
+    pub wall_s: f64,
+    /// Records written to the recording.
+    pub recorded: u64,
+    /// Kernel losses seen, with the time from the last heartbeat to the notice.
+    pub losses: Vec<Duration>,
+}
+
+impl HostSummary {
+    /// The final accounting line.
+    pub fn accounting(&self) -> String {
+        let r = &self.report;
+        let s = &self.source;
+        format!(
+            "samples: read {} | sent {} (+{} resent after reconnects) | consumed {} | rejected {} (unparseable {}, non-finite time {}, backwards time {}) | dropped {} (seq gaps seen by the kernel) | unacknowledged {}; estimates: received {} | lost {} (seq gaps); kernel losses {} reconnects {}; {:.2} s wall, {:.0} samples/s",
+            s.read,
+            r.published,
+            r.resent,
+            r.kernel_consumed,
+            s.rejected(),
+            s.rejected_parse,
+            s.rejected_nonfinite_time,
+            s.rejected_backwards_time,
+            r.kernel_dropped,
+            r.published.saturating_sub(r.kernel_ack),
+            r.estimates,
+            r.estimates_lost,
+            r.kernel_losses,
+            r.reconnects,
+            self.wall_s,
+            r.published as f64 / self.wall_s.max(1e-9),
+        )
+    }
+
+    /// True if every sample sent was consumed and no estimate was lost.
+    pub fn all_accounted(&self) -> bool {
+        let r = &self.report;
+        r.kernel_ack == r.published
+            && r.kernel_dropped == 0
+            && r.estimates_lost == 0
+            && self.source.passed == r.published
+    }
+}
+
+type Shared<T> = Rc<RefCell<T>>;
+
+struct Rec {
+    w: Option<Recorder>,
+    records: u64,
+    error: Option<String>,
+}
+
+impl Rec {
+    fn put(&mut self, r: &Record) {
+        if let Some(w) = self.w.as_mut() {
+            match w.write(r) {
+                Ok(()) => self.records += 1,
+                Err(e) => {
+                    eprintln!("recording stopped: {e}");
+                    self.error = Some(e.to_string());
+                    self.w = None;
+                }
+            }
+        }
+    }
+}
+
+struct RecSource<'a> {
+    inner: &'a mut dyn CountedSource,
+    rec: Shared<Rec>,
+    seq: u64,
+}
+
+impl SampleSource for RecSource<'_> {
+    fn pull(&mut self) -> Pull {
+        let p = self.inner.pull();
+        if let Pull::Sample(mut s) = p {
+            s.seq = self.seq;
+            self.seq += 1;
+            self.rec.borrow_mut().put(&Record::Input(s));
+            return Pull::Sample(s);
+        }
+        p
+    }
+}
+
+struct Out<'a> {
+    csv: Option<::csv::Writer<BufWriter<File>>>,
+    csv_error: Option<String>,
+    rec: Shared<Rec>,
+    extra: &'a mut dyn FnMut(&EstimateMsg),
+    t0: Instant,
+    live: Option<bool>,
+    next_line: Instant,
+    kernel: &'static str,
+    last_health: u32,
+    losses: Vec<Duration>,
+}
+
+impl Out<'_> {
+    fn line(&mut self, e: &EstimateMsg, force: bool) {
+        let Some(tty) = self.live else { return };
+        let now = Instant::now();
+        if !force && now < self.next_line {
+            return;
+        }
+        self.next_line = now
+            + if tty {
+                Duration::from_millis(250)
+            } else {
+                Duration::from_secs(5)
+            };
+        let est = &e.estimate;
+        let mut health = String::new();
+        for (bit, name) in [
+            (Health::NOT_CONVERGED, " unconverged"),
+            (Health::STATE_RECOVERED, " recovered"),
+            (Health::INPUT_REJECTED, " input-rejected"),
+            (Health::HELD_SPEED, " held-speed"),
+        ] {
+            if self.last_health & bit != 0 {
+                health.push_str(name);
+            }
+        }
+        let text = format!(
+            "t {:8.2} s | bit {:6.1} rpm | {} | severity {:5.2} | kernel {}{} | est {}",
+            est.input_time_s,
+            rad_s_to_rpm(est.bit_speed_rad_s),
+            if est.stuck != 0 { "STUCK" } else { "slip " },
+            est.severity,
+            self.kernel,
+            health,
+            e.seq + 1
+        );
+        self.last_health = 0;
+        if tty {
+            eprint!("\r{text:<100}");
+        } else {
+            eprintln!("{text}");
+        }
+    }
+}
+
+impl HostHandler for Out<'_> {
+    fn on_estimate(&mut self, e: &EstimateMsg) {
+        self.last_health |= e.estimate.health.0;
+        if let Some(w) = self.csv.as_mut() {
+            let mut row = Row::from_estimate(&e.estimate);
+            // Rig time (the twin's own clock starts at 0 at the first sample).
+            row.t_s = e.estimate.input_time_s;
+            if let Err(err) = w.serialize(&row) {
+                eprintln!("estimate CSV stopped: {err}");
+                self.csv_error = Some(err.to_string());
+                self.csv = None;
+            }
+        }
+        self.rec.borrow_mut().put(&Record::Estimate(e.estimate));
+        (self.extra)(e);
+        self.line(e, false);
+    }
+
+    fn on_event(&mut self, ev: &HostEvent) {
+        let t = self.t0.elapsed().as_secs_f64();
+        let nl = if self.live == Some(true) { "\n" } else { "" };
+        match ev {
+            HostEvent::Connected { kernel_instance } => {
+                self.kernel = "ok";
+                eprintln!("{nl}connected to kernel {kernel_instance:016x}");
+            }
+            HostEvent::KernelLost { silent_for } => {
+                self.kernel = "LOST";
+                self.losses.push(*silent_for);
+                eprintln!(
+                    "{nl}kernel lost (no heartbeat for {} ms); waiting for a kernel to serve the session",
+                    silent_for.as_millis()
+                );
+                self.rec.borrow_mut().put(&Record::Event {
+                    t_s: t,
+                    code: EV_KERNEL_LOST,
+                });
+            }
+            HostEvent::KernelStopped => {
+                self.kernel = "STOPPED";
+                self.losses.push(Duration::ZERO);
+                eprintln!("{nl}kernel announced its shutdown; waiting for a kernel");
+                self.rec.borrow_mut().put(&Record::Event {
+                    t_s: t,
+                    code: EV_KERNEL_LOST,
+                });
+            }
+            HostEvent::Reconnected {
+                kernel_instance,
+                resent,
+            } => {
+                self.kernel = "ok";
+                eprintln!(
+                    "{nl}reconnected to kernel {kernel_instance:016x}; resent {resent} unacknowledged samples"
+                );
+                self.rec.borrow_mut().put(&Record::Event {
+                    t_s: t,
+                    code: EV_RECONNECTED,
+                });
+            }
+            HostEvent::EstimateGap { expected, got } => {
+                eprintln!(
+                    "{nl}estimate gap: expected seq {expected}, got {got} ({} lost)",
+                    got - expected
+                );
+                self.rec.borrow_mut().put(&Record::Event {
+                    t_s: t,
+                    code: EV_ESTIMATE_GAP,
+                });
+            }
+        }
+    }
+}
+
+/// Stream `source` to the kernel of `cmd.instance`; `extra` sees every estimate too.
+pub fn run(
+    cmd: &HostCmd,
+    source: &mut dyn CountedSource,
+    extra: &mut dyn FnMut(&EstimateMsg),
+    stop: &AtomicBool,
+) -> anyhow::Result<HostSummary> {
+    let blob = encode_config(&cmd.config)?;
+    let rec = Rc::new(RefCell::new(Rec {
+        w: match &cmd.record {
+            Some(p) => Some(
+                Recorder::create(p, &Header::new(tool_version(), blob.clone()))
+                    .with_context(|| format!("cannot create recording {}", p.display()))?,
+            ),
+            None => None,
+        },
+        records: 0,
+        error: None,
+    }));
+    let csv = match &cmd.out_csv {
+        Some(p) => Some(::csv::Writer::from_writer(BufWriter::new(
+            File::create(p).with_context(|| format!("cannot create {}", p.display()))?,
+        ))),
+        None => None,
+    };
+    let mut out = Out {
+        csv,
+        csv_error: None,
+        rec: rec.clone(),
+        extra,
+        t0: Instant::now(),
+        live: cmd.live.then(|| std::io::stderr().is_terminal()),
+        next_line: Instant::now(),
+        kernel: "connecting",
+        last_health: 0,
+        losses: Vec::new(),
+    };
+    let opts = HostOptions::new(cmd.instance.clone(), blob)
+        .ipc(IpcOptions::new(cmd.instance.clone()).wait(cmd.wait))
+        .connect_timeout(cmd.connect_timeout);
+    let mut src = RecSource {
+        inner: source,
+        rec: rec.clone(),
+        seq: 0,
+    };
+    let t0 = Instant::now();
+    let result = crate::live::run_host_source(&opts, &mut src, &mut out, stop);
+    let wall_s = t0.elapsed().as_secs_f64();
+    let source_stats = src.inner.stats();
+    if let Ok(r) = &result
+        && let Some(e) = r.last_estimate
+    {
+        out.line(&e, true);
+        if out.live == Some(true) {
+            eprintln!();
+        }
+    }
+    if let Some(mut w) = out.csv.take() {
+        w.flush().context("cannot write the estimate CSV")?;
+    }
+    let losses = std::mem::take(&mut out.losses);
+    drop(out);
+    let mut rec = rec.borrow_mut();
+    if let Some(w) = rec.w.take() {
+        w.finish().context("cannot finish the recording")?;
+    }
+    let report = result?;
+    Ok(HostSummary {
+        report,
+        source: source_stats,
+        wall_s,
+        recorded: rec.records,
+        losses,
+    })
+}

@@ -1,0 +1,173 @@
+//! `drilltwin kernel`: the kernel-runner process — [`crate::runner::run_kernel`] with the real
+//! twin ([`AnyTwin`]) as its [`Stepper`].
+//!
+//! Each host session's configuration blob is postcard-decoded into a
+//! [`drilltwin_shared::Config`], validated, and a twin of its `sim.elements` is built (on the
+//! runner thread, which has a [`TWIN_STACK_BYTES`] stack). Estimates are published every
+//! `round(1 / (sim.output_hz · dt))` steps unless `--publish-every` overrides it. With
+//! `--config FILE` the runner is *locked* to that configuration: a host sending another one is
+//! rejected (the host reports it and exits with an error).
+//!
+//! SIGINT/SIGTERM stop the runner cleanly (it announces its shutdown to the host); pinning and
+//! SCHED_FIFO requests that the system refuses are warnings, not errors.
+
+use std::sync::atomic::AtomicBool;
+
+use anyhow::Context;
+use drilltwin_shared::config::{COMPILED_ELEMENTS, fnv1a64};
+use drilltwin_shared::{Config, Estimate, SurfaceInput};
+
+use crate::ipc::{self, IpcOptions, WaitStrategy};
+use crate::runner::{Interpolation, KernelOptions, KernelReport, Stepper, run_kernel};
+use crate::twin_any::{AnyTwin, TWIN_STACK_BYTES};
+
+/// The real twin as a runner [`Stepper`].
+#[derive(Debug)]
+pub struct TwinStepper {
+    twin: AnyTwin,
+    every: u32,
+}
+
+impl TwinStepper {
+    /// Build the twin for `cfg` (validated first). Call on a big-stack thread.
+    pub fn new(cfg: &Config) -> Result<Self, String> {
+        cfg.validate().map_err(|e| e.to_string())?;
+        if !COMPILED_ELEMENTS.contains(&cfg.sim.elements) {
+            return Err(format!(
+                "sim.elements = {} is not a compiled size ({COMPILED_ELEMENTS:?})",
+                cfg.sim.elements
+            ));
+        }
+        let twin = AnyTwin::new(cfg).map_err(|e| e.to_string())?;
+        let every = publish_every(cfg);
+        Ok(Self { twin, every })
+    }
+
+    /// The twin.
+    pub fn twin(&self) -> &AnyTwin {
+        &self.twin
+    }
+}
+
+/// Publish interval in steps for `cfg`: `round(1 / (sim.output_hz · sim.dt_s))`, at least 1.
+pub fn publish_every(cfg: &Config) -> u32 {
+    let k = (1.0 / (cfg.sim.output_hz * cfg.sim.dt_s)).round();
+    if k.is_finite() && k >= 1.0 {
+        k.min(f64::from(u32::MAX)) as u32
+    } else {
+        1
+    }
+}
+
+impl Stepper for TwinStepper {
+    fn dt_s(&self) -> f64 {
+        self.twin.dt()
+    }
+    fn step(&mut self, input: &SurfaceInput) -> Estimate {
+        self.twin.step(input)
+    }
+    fn publish_every(&self) -> Option<u32> {
+        Some(self.every)
+    }
+}
+
+/// Decode a host's configuration blob.
+pub fn decode_config(blob: &[u8]) -> Result<Config, String> {
+    postcard::from_bytes::<Config>(blob).map_err(|e| format!("cannot decode configuration: {e}"))
+}
+
+/// Encode a configuration as the wire blob.
+pub fn encode_config(cfg: &Config) -> anyhow::Result<Vec<u8>> {
+    let mut buf = vec![0u8; drilltwin_shared::config::CONFIG_BLOB_MAX];
+    let n = postcard::to_slice(cfg, &mut buf)
+        .context("configuration does not fit the wire blob")?
+        .len();
+    buf.truncate(n);
+    Ok(buf)
+}
+
+/// Options of `drilltwin kernel`.
+#[derive(Debug, Clone)]
+pub struct KernelCmd {
+    /// IPC instance.
+    pub instance: String,
+    /// Lock to this configuration (hash of its blob), if given.
+    pub locked: Option<(Config, u64)>,
+    /// Pin to a CPU.
+    pub cpu: Option<usize>,
+    /// SCHED_FIFO priority.
+    pub fifo: Option<i32>,
+    /// Wait strategy.
+    pub wait: WaitStrategy,
+    /// Between-sample input.
+    pub interpolation: Interpolation,
+    /// Publish interval override.
+    pub publish_every: Option<u32>,
+    /// Gap that re-anchors the grid, s.
+    pub max_gap_s: f64,
+}
+
+/// Run the kernel until SIGINT/SIGTERM (or `stop`). Returns its report.
+pub fn run(cmd: &KernelCmd, stop: &'static AtomicBool) -> anyhow::Result<KernelReport> {
+    let mut opts = KernelOptions::default()
+        .ipc(IpcOptions::new(cmd.instance.clone()).wait(cmd.wait))
+        .interpolation(cmd.interpolation)
+        .max_gap_s(cmd.max_gap_s);
+    opts.publish_override = cmd.publish_every;
+    opts.cpu = cmd.cpu;
+    opts.fifo_priority = cmd.fifo;
+    let locked = cmd.locked.clone();
+    let handle = std::thread::Builder::new()
+        .name("kernel-runner".into())
+        .stack_size(TWIN_STACK_BYTES)
+        .spawn(move || {
+            let mut factory = move |blob: &[u8]| -> Result<Box<dyn Stepper>, String> {
+                let cfg = decode_config(blob)?;
+                if let Some((_, hash)) = &locked
+                    && fnv1a64(blob) != *hash
+                {
+                    return Err(format!(
+                        "configuration {:016x} differs from the kernel's --config ({hash:016x})",
+                        fnv1a64(blob)
+                    ));
+                }
+                let st = TwinStepper::new(&cfg)?;
+                log::info!(
+                    "twin: {} elements, dt {} s, publish every {} steps",
+                    st.twin.elements(),
+                    st.twin.dt(),
+                    st.every
+                );
+                Ok(Box::new(st))
+            };
+            run_kernel(&opts, &mut factory, stop)
+        })
+        .context("cannot start the kernel thread")?;
+    let report = handle
+        .join()
+        .map_err(|_| anyhow::anyhow!("kernel thread panicked"))??;
+    Ok(report)
+}
+
+/// A one-line summary of a kernel report.
+pub fn summary_line(r: &KernelReport) -> String {
+    let consumed: u64 = r.sessions.iter().map(|s| s.consumed).sum();
+    let dropped: u64 = r.sessions.iter().map(|s| s.dropped).sum();
+    let steps: u64 = r.sessions.iter().map(|s| s.resample.steps).sum();
+    let est: u64 = r.sessions.iter().map(|s| s.estimates).sum();
+    let rejected: u64 = r.sessions.iter().map(|s| s.resample.rejected).sum();
+    format!(
+        "kernel {:016x}: {} session(s), consumed {consumed}, dropped {dropped}, rejected {rejected}, steps {steps}, estimates {est}, host timeouts {}, configs rejected {}, stale nodes cleaned {}/{}",
+        r.instance,
+        r.sessions.len(),
+        r.host_timeouts,
+        r.configs_rejected,
+        r.cleanup.removed,
+        r.cleanup.dead
+    )
+}
+
+/// Install the stop handler (SIGINT/SIGTERM).
+pub fn stop_flag() -> anyhow::Result<&'static AtomicBool> {
+    Ok(ipc::install_stop_signal_handler()?)
+}

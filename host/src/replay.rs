@@ -1,0 +1,313 @@
+//! `drilltwin replay` and `drilltwin export`: re-run a recording and compare, or export its
+//! estimates as CSV.
+//!
+//! Replay feeds the recorded inputs (the samples exactly as the host sent them) through a
+//! kernel — a child process over iceoryx2 (default), or in-process with the same
+//! [`Resampler`] + twin the runner uses (`--inproc`) — and compares the estimates with the
+//! recorded ones field by field, bit for bit. They are identical when the tool version and
+//! the configuration hash match, the kernel options match (interpolation, publish interval:
+//! the defaults unless given), and the recorded run had no kernel restart (a restarted kernel
+//! starts a fresh twin; the recording marks it with an event). Otherwise the summary gives the
+//! number of differing estimates and the largest absolute difference per field.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+use anyhow::Context;
+use drilltwin_shared::config::fnv1a64;
+use drilltwin_shared::{Estimate, SurfaceInput, SurfaceSample};
+
+use crate::host_cmd::{EV_RECONNECTED, tool_version};
+use crate::kernel_cmd::{TwinStepper, decode_config};
+use crate::live::{HostOptions, run_host};
+use crate::record::{Header, Record, RecordReader};
+use crate::run_cmd::{KernelSupervisor, unique_instance};
+use crate::runner::{Interpolation, Resampler, Stepper};
+use crate::twin_any::TWIN_STACK_BYTES;
+
+/// The runner's default gap that re-anchors the grid (kept equal to `drilltwin kernel`'s).
+pub const MAX_GAP_S: f64 = 60.0;
+
+/// A recording, read whole.
+#[derive(Debug, Clone)]
+pub struct Recording {
+    /// Header.
+    pub header: Header,
+    /// Inputs, in order.
+    pub inputs: Vec<SurfaceSample>,
+    /// Estimates, in order.
+    pub estimates: Vec<Estimate>,
+    /// Events `(t_s, code)`.
+    pub events: Vec<(f64, u32)>,
+    /// Problems met (corrupt records, torn tail).
+    pub problems: Vec<String>,
+}
+
+/// Read a whole recording (damaged records are skipped and listed in `problems`).
+pub fn read(path: &Path) -> anyhow::Result<Recording> {
+    let r = RecordReader::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let header = r.header().clone();
+    let mut rec = Recording {
+        header,
+        inputs: Vec::new(),
+        estimates: Vec::new(),
+        events: Vec::new(),
+        problems: Vec::new(),
+    };
+    for item in r {
+        match item {
+            Ok(Record::Input(s)) => rec.inputs.push(s),
+            Ok(Record::Estimate(e)) => rec.estimates.push(e),
+            Ok(Record::Event { t_s, code }) => rec.events.push((t_s, code)),
+            Err(e) => rec.problems.push(e.to_string()),
+        }
+    }
+    Ok(rec)
+}
+
+/// Run `inputs` in-process exactly as the runner would: [`Resampler`] on the twin's dt, one
+/// step per grid point, an estimate every `publish_every` steps (the config's unless given).
+/// Builds the twin on its own big-stack thread.
+pub fn run_inproc(
+    cfg_blob: &[u8],
+    inputs: &[SurfaceSample],
+    interp: Interpolation,
+    publish_every: Option<u32>,
+) -> anyhow::Result<Vec<Estimate>> {
+    let cfg = decode_config(cfg_blob).map_err(anyhow::Error::msg)?;
+    let inputs = inputs.to_vec();
+    std::thread::Builder::new()
+        .stack_size(TWIN_STACK_BYTES)
+        .spawn(move || -> anyhow::Result<Vec<Estimate>> {
+            let mut st = TwinStepper::new(&cfg).map_err(anyhow::Error::msg)?;
+            let k = u64::from(publish_every.or(st.publish_every()).unwrap_or(1).max(1));
+            let mut r = Resampler::new(st.dt_s(), interp, MAX_GAP_S);
+            let mut buf: Vec<SurfaceInput> = Vec::new();
+            let mut out = Vec::new();
+            let mut step = 0u64;
+            for s in &inputs {
+                buf.clear();
+                r.push(s, &mut buf);
+                for u in &buf {
+                    step += 1;
+                    let e = st.step(u);
+                    if step.is_multiple_of(k) {
+                        out.push(e);
+                    }
+                }
+            }
+            Ok(out)
+        })
+        .context("cannot start the replay thread")?
+        .join()
+        .map_err(|_| anyhow::anyhow!("replay thread panicked"))?
+}
+
+/// Run `inputs` through a `drilltwin kernel` child process over iceoryx2.
+pub fn run_via_kernel(
+    cfg_blob: &[u8],
+    inputs: &[SurfaceSample],
+    interp: Interpolation,
+    publish_every: Option<u32>,
+) -> anyhow::Result<Vec<Estimate>> {
+    let instance = unique_instance("replay");
+    let mut args = vec![
+        "--instance".to_string(),
+        instance.clone(),
+        "--interp".into(),
+        match interp {
+            Interpolation::Hold => "hold".into(),
+            Interpolation::Linear => "linear".into(),
+        },
+    ];
+    if let Some(k) = publish_every {
+        args.extend(["--publish-every".into(), k.to_string()]);
+    }
+    let mut sup = KernelSupervisor::start(args)?;
+    let opts = HostOptions::new(instance, cfg_blob.to_vec())
+        .connect_timeout(Some(Duration::from_secs(30)));
+    let stop = AtomicBool::new(false);
+    let mut got = Vec::new();
+    let r = run_host(
+        &opts,
+        inputs.iter().copied(),
+        |e| got.push(e.estimate),
+        &stop,
+    );
+    sup.shutdown();
+    let rep = r?;
+    anyhow::ensure!(
+        rep.kernel_ack == rep.published && rep.estimates_lost == 0,
+        "replay run incomplete: {rep:?}"
+    );
+    Ok(got)
+}
+
+/// Field-by-field comparison of two estimate series.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Diff {
+    /// Estimates compared (the shorter length).
+    pub compared: usize,
+    /// Recorded / replayed lengths.
+    pub lengths: (usize, usize),
+    /// Estimates with at least one field not bit-identical.
+    pub differing: usize,
+    /// Per field: name, count differing, max abs difference.
+    pub fields: Vec<(&'static str, usize, f64)>,
+}
+
+impl Diff {
+    /// Bit-identical, same length.
+    pub fn identical(&self) -> bool {
+        self.differing == 0 && self.lengths.0 == self.lengths.1
+    }
+}
+
+type Getter = fn(&Estimate) -> f64;
+
+const FIELDS: [(&str, Getter); 20] = [
+    ("time_s", |e| e.time_s),
+    ("input_time_s", |e| e.input_time_s),
+    ("surface_speed_rad_s", |e| e.surface_speed_rad_s),
+    ("hwdp_top_speed_rad_s", |e| e.hwdp_top_speed_rad_s),
+    ("bha_top_speed_rad_s", |e| e.bha_top_speed_rad_s),
+    ("bit_speed_rad_s", |e| e.bit_speed_rad_s),
+    ("bit_angular_accel_rad_s2", |e| e.bit_angular_accel_rad_s2),
+    ("bit_twist_rad", |e| e.bit_twist_rad),
+    ("bit_torque_nm", |e| e.bit_torque_nm),
+    ("bit_force_n", |e| e.bit_force_n),
+    ("bit_axial_velocity_m_s", |e| e.bit_axial_velocity_m_s),
+    ("surface_torque_nm", |e| e.surface_torque_nm),
+    ("hook_load_n", |e| e.hook_load_n),
+    ("max_contact_force_n", |e| e.max_contact_force_n),
+    ("max_contact_depth_m", |e| e.max_contact_depth_m),
+    ("severity", |e| e.severity),
+    ("residual", |e| e.residual),
+    ("health", |e| f64::from(e.health.0)),
+    ("sweeps", |e| f64::from(e.sweeps)),
+    ("stuck", |e| f64::from(e.stuck)),
+];
+
+/// Compare two estimate series bit for bit.
+pub fn compare(recorded: &[Estimate], replayed: &[Estimate]) -> Diff {
+    let n = recorded.len().min(replayed.len());
+    let mut fields: Vec<(&'static str, usize, f64)> =
+        FIELDS.iter().map(|(name, _)| (*name, 0, 0.0)).collect();
+    let mut differing = 0;
+    for (a, b) in recorded[..n].iter().zip(&replayed[..n]) {
+        let mut any = false;
+        for (slot, (_, get)) in fields.iter_mut().zip(FIELDS.iter()) {
+            let (x, y) = (get(a), get(b));
+            if x.to_bits() != y.to_bits() {
+                any = true;
+                slot.1 += 1;
+                let d = (x - y).abs();
+                if d.is_nan() {
+                    slot.2 = f64::INFINITY;
+                } else {
+                    slot.2 = slot.2.max(d);
+                }
+            }
+        }
+        differing += usize::from(any);
+    }
+    Diff {
+        compared: n,
+        lengths: (recorded.len(), replayed.len()),
+        differing,
+        fields,
+    }
+}
+
+/// What `drilltwin replay` found.
+#[derive(Debug, Clone)]
+pub struct ReplayReport {
+    /// The comparison.
+    pub diff: Diff,
+    /// Reasons the result need not be identical (version, hash, restarts).
+    pub caveats: Vec<String>,
+    /// Inputs replayed.
+    pub inputs: usize,
+}
+
+impl ReplayReport {
+    /// A human summary.
+    pub fn summary(&self) -> String {
+        let d = &self.diff;
+        let mut s = format!(
+            "replay: {} inputs; estimates recorded {} replayed {}; compared {}; ",
+            self.inputs, d.lengths.0, d.lengths.1, d.compared
+        );
+        if d.identical() {
+            s.push_str("bit-identical");
+        } else {
+            s.push_str(&format!("{} differ", d.differing));
+            for (name, count, max) in &d.fields {
+                if *count > 0 {
+                    s.push_str(&format!(
+                        "\n  {name:<26} {count:>8} differ, max |diff| {max:.6e}"
+                    ));
+                }
+            }
+        }
+        for c in &self.caveats {
+            s.push_str(&format!("\n  note: {c}"));
+        }
+        s
+    }
+}
+
+/// Replay a recording (see the module docs).
+pub fn replay(
+    path: &Path,
+    inproc: bool,
+    interp: Interpolation,
+    publish_every: Option<u32>,
+) -> anyhow::Result<ReplayReport> {
+    let rec = read(path)?;
+    let mut caveats = Vec::new();
+    if rec.header.tool_version != tool_version() {
+        caveats.push(format!(
+            "recorded by {:?}, replayed by {:?}",
+            rec.header.tool_version,
+            tool_version()
+        ));
+    }
+    if fnv1a64(&rec.header.config) != rec.header.config_hash {
+        caveats.push("configuration hash does not match the header's blob".into());
+    }
+    let restarts = rec.events.iter().filter(|e| e.1 == EV_RECONNECTED).count();
+    if restarts > 0 {
+        caveats.push(format!(
+            "the recorded run reconnected {restarts} time(s): each restarted kernel began a fresh twin"
+        ));
+    }
+    for p in &rec.problems {
+        caveats.push(format!("recording: {p}"));
+    }
+    let replayed = if inproc {
+        run_inproc(&rec.header.config, &rec.inputs, interp, publish_every)?
+    } else {
+        run_via_kernel(&rec.header.config, &rec.inputs, interp, publish_every)?
+    };
+    Ok(ReplayReport {
+        diff: compare(&rec.estimates, &replayed),
+        caveats,
+        inputs: rec.inputs.len(),
+    })
+}
+
+/// `drilltwin export REC --csv`: the estimates as CSV ([`crate::record::EXPORT_COLUMNS`]).
+pub fn export(path: &Path, out: Option<&Path>) -> anyhow::Result<crate::record::ExportSummary> {
+    let r = RecordReader::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let s = match out {
+        Some(p) => {
+            let f = std::fs::File::create(p)
+                .with_context(|| format!("cannot create {}", p.display()))?;
+            crate::record::export_csv(r, std::io::BufWriter::new(f))?
+        }
+        None => crate::record::export_csv(r, std::io::stdout().lock())?,
+    };
+    Ok(s)
+}

@@ -1,0 +1,326 @@
+//! `drilltwin run`: the whole soft sensor in one command, on a built-in synthetic rig stream.
+//!
+//! * The kernel runs as a **child process** (`<this executable> kernel --instance run-<pid>-…`,
+//!   a unique iceoryx2 instance), watched by a supervisor thread: if it dies (kill -9, crash) it
+//!   is restarted, and the host reconnects and resends what was not acknowledged. The child gets
+//!   `PR_SET_PDEATHSIG` = SIGTERM, so it never outlives a killed `run`.
+//! * The host streams a [`crate::synth`] stream of the configured well (the paper's by default)
+//!   as fast as the kernel consumes it, writes `estimates.csv`, `session.rec` and `truth.csv`
+//!   into `--out`, and finally prints the accounting and a truth-vs-estimate summary.
+//! * Ctrl-C / SIGTERM end both cleanly (the host announces its stop, the child gets SIGTERM).
+
+use std::cell::RefCell;
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::rc::Rc;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, TryRecvError};
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use drilltwin_shared::units::rad_s_to_rpm;
+use drilltwin_shared::{Config, SurfaceSample};
+
+use crate::host_cmd::{self, HostCmd};
+use crate::ipc::{self, WaitStrategy};
+use crate::live::{Pull, SampleSource};
+use crate::sources::{CountedSource, SourceStats};
+use crate::synth::{self, SynthOptions, TRUTH_COLUMNS, Truth};
+
+/// Options of `drilltwin run`.
+#[derive(Debug, Clone)]
+pub struct RunCmd {
+    /// The configuration (kernel and truth twin).
+    pub config: Config,
+    /// The synthetic stream.
+    pub synth: SynthOptions,
+    /// Output folder (`None`: no files).
+    pub out: Option<PathBuf>,
+    /// Wait strategy of both processes.
+    pub wait: WaitStrategy,
+    /// `--wait` value passed to the kernel child.
+    pub wait_arg: &'static str,
+}
+
+/// A kernel child process, restarted when it dies, terminated on drop.
+pub struct KernelSupervisor {
+    stop: Arc<AtomicBool>,
+    restarts: Arc<AtomicU64>,
+    pid: Arc<AtomicU32>,
+    handle: Option<std::thread::JoinHandle<()>>,
+}
+
+fn spawn_kernel(exe: &std::path::Path, args: &[String]) -> std::io::Result<Child> {
+    let mut cmd = Command::new(exe);
+    cmd.arg("kernel").args(args).stdin(Stdio::null());
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::process::CommandExt;
+        // SAFETY: prctl is async-signal-safe and touches only the child's own attributes.
+        unsafe {
+            cmd.pre_exec(|| {
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+                Ok(())
+            });
+        }
+    }
+    cmd.spawn()
+}
+
+/// Ask a child to stop (SIGTERM), then SIGKILL it after `grace`.
+pub fn terminate(child: &mut Child, grace: Duration) {
+    // SAFETY: plain kill(2) on our own child's pid.
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
+    let t0 = Instant::now();
+    while t0.elapsed() < grace {
+        if let Ok(Some(_)) = child.try_wait() {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+}
+
+impl KernelSupervisor {
+    /// Start `<exe> kernel <args>` and keep it running.
+    pub fn start(args: Vec<String>) -> anyhow::Result<Self> {
+        let exe = std::env::current_exe().context("cannot find the drilltwin executable")?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let restarts = Arc::new(AtomicU64::new(0));
+        let pid = Arc::new(AtomicU32::new(0));
+        let first = spawn_kernel(&exe, &args).context("cannot start the kernel child")?;
+        pid.store(first.id(), Ordering::SeqCst);
+        eprintln!("kernel child pid {}", first.id());
+        let (s, r, p) = (stop.clone(), restarts.clone(), pid.clone());
+        let handle = std::thread::Builder::new()
+            .name("kernel-supervisor".into())
+            .spawn(move || {
+                let mut child = first;
+                loop {
+                    if s.load(Ordering::SeqCst) {
+                        terminate(&mut child, Duration::from_secs(3));
+                        return;
+                    }
+                    match child.try_wait() {
+                        Ok(None) => {}
+                        Ok(Some(status)) => {
+                            if s.load(Ordering::SeqCst) {
+                                return;
+                            }
+                            eprintln!("kernel child exited ({status}); restarting it");
+                            match spawn_kernel(&exe, &args) {
+                                Ok(c) => {
+                                    r.fetch_add(1, Ordering::SeqCst);
+                                    p.store(c.id(), Ordering::SeqCst);
+                                    eprintln!("kernel child pid {}", c.id());
+                                    child = c;
+                                }
+                                Err(e) => {
+                                    eprintln!("cannot restart the kernel: {e}");
+                                    std::thread::sleep(Duration::from_millis(500));
+                                }
+                            }
+                        }
+                        Err(e) => eprintln!("cannot watch the kernel child: {e}"),
+                    }
+                    std::thread::sleep(Duration::from_millis(20));
+                }
+            })
+            .context("cannot start the supervisor thread")?;
+        Ok(Self {
+            stop,
+            restarts,
+            pid,
+            handle: Some(handle),
+        })
+    }
+
+    /// Restarts so far.
+    pub fn restarts(&self) -> u64 {
+        self.restarts.load(Ordering::SeqCst)
+    }
+
+    /// The current child's pid.
+    pub fn pid(&self) -> u32 {
+        self.pid.load(Ordering::SeqCst)
+    }
+
+    /// Stop the child and the supervisor.
+    pub fn shutdown(&mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+impl Drop for KernelSupervisor {
+    fn drop(&mut self) {
+        self.shutdown();
+    }
+}
+
+/// A unique instance name for this process.
+pub fn unique_instance(prefix: &str) -> String {
+    format!(
+        "{prefix}-{}-{:06x}",
+        std::process::id(),
+        ipc::random_id() & 0xff_ffff
+    )
+}
+
+struct SynthSource {
+    rx: Receiver<anyhow::Result<(SurfaceSample, Truth)>>,
+    truth: Rc<RefCell<Vec<Truth>>>,
+    stats: SourceStats,
+    error: Option<anyhow::Error>,
+}
+
+impl SampleSource for SynthSource {
+    fn pull(&mut self) -> Pull {
+        match self.rx.try_recv() {
+            Ok(Ok((s, t))) => {
+                self.stats.read += 1;
+                self.stats.passed += 1;
+                self.truth.borrow_mut().push(t);
+                Pull::Sample(s)
+            }
+            Ok(Err(e)) => {
+                self.error = Some(e);
+                Pull::Done
+            }
+            Err(TryRecvError::Empty) => {
+                Pull::Pending(Some(Instant::now() + Duration::from_micros(200)))
+            }
+            Err(TryRecvError::Disconnected) => Pull::Done,
+        }
+    }
+}
+
+impl CountedSource for SynthSource {
+    fn stats(&self) -> SourceStats {
+        self.stats
+    }
+}
+
+#[derive(Default)]
+struct Compare {
+    n: u64,
+    sq: f64,
+    est_sum: f64,
+    true_sum: f64,
+    stuck_agree: u64,
+    est_stuck: u64,
+    true_stuck: u64,
+    max_severity: f64,
+}
+
+/// Run it. Returns the process exit code's cause as an error.
+pub fn run(cmd: &RunCmd, stop: &'static AtomicBool) -> anyhow::Result<()> {
+    let instance = unique_instance("run");
+    if let Some(d) = &cmd.out {
+        std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
+    }
+    let mut sup = KernelSupervisor::start(vec![
+        "--instance".into(),
+        instance.clone(),
+        "--wait".into(),
+        cmd.wait_arg.into(),
+    ])?;
+    let rx = synth::spawn(cmd.config.clone(), cmd.synth.clone())?;
+    let truth = Rc::new(RefCell::new(Vec::new()));
+    let mut src = SynthSource {
+        rx,
+        truth: truth.clone(),
+        stats: SourceStats::default(),
+        error: None,
+    };
+    let rate = cmd.synth.rate_hz;
+    let cmp = Rc::new(RefCell::new(Compare::default()));
+    let c2 = cmp.clone();
+    let t2 = truth.clone();
+    let mut extra = move |e: &drilltwin_shared::wire::EstimateMsg| {
+        let x = e.estimate.input_time_s * rate;
+        let k = x.round();
+        let mut c = c2.borrow_mut();
+        c.max_severity = c.max_severity.max(e.estimate.severity);
+        if (x - k).abs() > 1e-6 || k < 0.0 {
+            return;
+        }
+        if let Some(t) = t2.borrow().get(k as usize) {
+            let (a, b) = (
+                rad_s_to_rpm(e.estimate.bit_speed_rad_s),
+                rad_s_to_rpm(t.bit_speed_rad_s),
+            );
+            c.n += 1;
+            c.sq += (a - b) * (a - b);
+            c.est_sum += a;
+            c.true_sum += b;
+            c.stuck_agree += u64::from(e.estimate.stuck == t.stuck);
+            c.est_stuck += u64::from(e.estimate.stuck != 0);
+            c.true_stuck += u64::from(t.stuck != 0);
+        }
+    };
+    let hc = HostCmd {
+        instance,
+        config: cmd.config.clone(),
+        out_csv: cmd.out.as_ref().map(|d| d.join("estimates.csv")),
+        record: cmd.out.as_ref().map(|d| d.join("session.rec")),
+        wait: cmd.wait,
+        connect_timeout: Some(Duration::from_secs(30)),
+        live: true,
+    };
+    let result = host_cmd::run(&hc, &mut src, &mut extra, stop);
+    let restarts = sup.restarts();
+    sup.shutdown();
+    let summary = result?;
+    if let Some(e) = src.error.take() {
+        return Err(e.context("synthetic stream failed"));
+    }
+    if let Some(d) = &cmd.out {
+        let p = d.join("truth.csv");
+        let mut w = ::csv::Writer::from_path(&p)
+            .with_context(|| format!("cannot create {}", p.display()))?;
+        w.write_record(std::iter::once("t_s").chain(TRUTH_COLUMNS))?;
+        for t in truth.borrow().iter() {
+            w.write_record(
+                std::iter::once(t.t_s)
+                    .chain(t.display())
+                    .map(|v| v.to_string()),
+            )?;
+        }
+        w.flush()?;
+    }
+    println!("{}", summary.accounting());
+    let c = cmp.borrow();
+    let nf = c.n.max(1) as f64;
+    println!(
+        "twin vs truth at {} sample times: bit rpm mean {:.1} (truth {:.1}), RMS error {:.2} rpm; stuck {:.1} % of the time (truth {:.1} %), stick state agrees {:.1} %; max severity {:.2}",
+        c.n,
+        c.est_sum / nf,
+        c.true_sum / nf,
+        (c.sq / nf).sqrt(),
+        100.0 * c.est_stuck as f64 / nf,
+        100.0 * c.true_stuck as f64 / nf,
+        100.0 * c.stuck_agree as f64 / nf,
+        c.max_severity
+    );
+    println!(
+        "kernel restarts {restarts}; {} estimates; rig time {:.1} s in {:.1} s wall",
+        summary.report.estimates, cmd.synth.duration_s, summary.wall_s
+    );
+    if let Some(d) = &cmd.out {
+        println!(
+            "outputs in {} (estimates.csv, session.rec, truth.csv)",
+            d.display()
+        );
+    }
+    if summary.report.stopped {
+        println!("stopped by signal");
+    } else if !summary.all_accounted() {
+        anyhow::bail!("accounting incomplete: {}", summary.accounting());
+    }
+    Ok(())
+}

@@ -1,0 +1,404 @@
+//! `drilltwin synth`: a synthetic rig stream made by a "truth" twin.
+//!
+//! A twin built from the configuration (optionally with perturbed bit–rock and rock parameters,
+//! so the estimating twin does not know the truth exactly) is stepped at its fixed `dt` with the
+//! configured operating point (surface rpm, WOB set-point, tool on/off). At `rate_hz` it is
+//! sampled into what a rig would record, in SI [`SurfaceSample`]s:
+//!
+//! | channel | value |
+//! |---|---|
+//! | surface speed | the truth twin's top-drive speed + N(0, 0.5 rpm) |
+//! | surface torque | the truth twin's computed surface torque × (1 + N(0, 1 %)) |
+//! | hook load | the truth twin's computed hook load + N(0, 2 kN) |
+//! | WOB | the WOB set-point (a set-point, no noise) |
+//! | bit depth | the string length |
+//! | tool on | the configured tool state |
+//!
+//! and, separately ([`Truth`]), the true downhole channels: bit rpm, bit torque, WOB at the bit,
+//! stuck. The noise comes from a seeded SplitMix64 + Box–Muller generator, so a run is
+//! deterministic given the configuration and the seed.
+//!
+//! [`SynthStream`] produces the samples lazily (it owns the twin; build it on a thread with a
+//! big stack, [`crate::twin_any::TWIN_STACK_BYTES`]); [`spawn`] runs it on such a thread and
+//! hands the samples over a bounded channel; [`write_csv`] / [`write_wits0`] write them with
+//! the ingest writers, so what `synth` writes, `host` reads.
+
+use std::io::Write;
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+
+use anyhow::Context;
+use drilltwin_shared::units::{kn_to_n, n_to_kn, nm_to_knm, rad_s_to_rpm, rpm_to_rad_s};
+use drilltwin_shared::{Channels, Config, Estimate, SurfaceInput, SurfaceSample};
+
+use crate::ingest::csv::CsvSurfaceWriter;
+use crate::ingest::wits0::{ItemMap, Wits0Writer};
+use crate::twin_any::{AnyTwin, TWIN_STACK_BYTES};
+
+/// Surface speed noise, rpm (standard deviation).
+pub const NOISE_RPM: f64 = 0.5;
+/// Relative surface torque noise (standard deviation).
+pub const NOISE_TORQUE_REL: f64 = 0.01;
+/// Hook load noise, kN (standard deviation).
+pub const NOISE_HOOK_KN: f64 = 2.0;
+
+/// Names of the truth columns `synth` appends to its CSV (ignored by the CSV reader).
+pub const TRUTH_COLUMNS: [&str; 4] = [
+    "true_bit_rpm",
+    "true_bit_torque_knm",
+    "true_wob_at_bit_kn",
+    "true_stuck",
+];
+
+/// Options of a synthetic stream.
+#[derive(Debug, Clone)]
+pub struct SynthOptions {
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Rig time to cover, s.
+    pub duration_s: f64,
+    /// Noise and perturbation seed.
+    pub seed: u64,
+    /// Relative perturbation of the truth twin's bit–rock and rock parameters (0 = the
+    /// configuration exactly).
+    pub perturb: f64,
+}
+
+impl Default for SynthOptions {
+    fn default() -> Self {
+        Self {
+            rate_hz: 100.0,
+            duration_s: 60.0,
+            seed: 1,
+            perturb: 0.0,
+        }
+    }
+}
+
+/// The true downhole channels at a sample time (SI).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Truth {
+    /// Rig time, s.
+    pub t_s: f64,
+    /// Bit speed, rad/s.
+    pub bit_speed_rad_s: f64,
+    /// Bit torque, N·m.
+    pub bit_torque_nm: f64,
+    /// WOB at the bit (bit axial force), N.
+    pub wob_at_bit_n: f64,
+    /// Bit stuck (1) or not (0).
+    pub stuck: u8,
+}
+
+impl Truth {
+    fn from_estimate(t_s: f64, e: &Estimate) -> Self {
+        Self {
+            t_s,
+            bit_speed_rad_s: e.bit_speed_rad_s,
+            bit_torque_nm: e.bit_torque_nm,
+            wob_at_bit_n: e.bit_force_n,
+            stuck: e.stuck,
+        }
+    }
+
+    /// The truth columns in display units ([`TRUTH_COLUMNS`]).
+    pub fn display(&self) -> [f64; 4] {
+        [
+            rad_s_to_rpm(self.bit_speed_rad_s),
+            nm_to_knm(self.bit_torque_nm),
+            n_to_kn(self.wob_at_bit_n),
+            f64::from(self.stuck),
+        ]
+    }
+}
+
+/// A small deterministic generator: SplitMix64 with Box–Muller normals.
+#[derive(Debug, Clone)]
+pub struct Noise {
+    state: u64,
+    spare: Option<f64>,
+}
+
+impl Noise {
+    /// A generator for `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self {
+            state: seed ^ 0x9E37_79B9_7F4A_7C15,
+            spare: None,
+        }
+    }
+
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Standard normal.
+    pub fn normal(&mut self) -> f64 {
+        if let Some(s) = self.spare.take() {
+            return s;
+        }
+        let u1 = self.uniform().max(f64::MIN_POSITIVE);
+        let u2 = self.uniform();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (2.0 * std::f64::consts::PI * u2).sin_cos();
+        self.spare = Some(r * s);
+        r * c
+    }
+}
+
+/// The truth twin's configuration: `cfg` with `mu_c`, `mu_s` and the rock stiffness scaled by
+/// independent factors in `1 ± perturb`.
+pub fn truth_config(cfg: &Config, perturb: f64, seed: u64) -> Config {
+    let mut c = cfg.clone();
+    if perturb > 0.0 {
+        let mut n = Noise::new(seed.wrapping_mul(31).wrapping_add(7));
+        let mut f = || 1.0 + perturb * (2.0 * n.uniform() - 1.0);
+        c.bit_rock.mu_c *= f();
+        c.bit_rock.mu_s *= f();
+        c.bit_rock.rock_stiffness_n_m *= f();
+    }
+    c
+}
+
+/// A lazily generated synthetic stream (see the module docs). Yields `(sample, truth)` for
+/// `t = k / rate_hz`, `k = 0 ..= duration · rate`.
+pub struct SynthStream {
+    twin: AnyTwin,
+    noise: Noise,
+    dt: f64,
+    rate_hz: f64,
+    k: u64,
+    n: u64,
+    steps: u64,
+    omega: f64,
+    w0: f64,
+    tool_on: bool,
+    depth_m: f64,
+}
+
+impl SynthStream {
+    /// Build the truth twin (call on a thread with a big stack).
+    pub fn new(cfg: &Config, o: &SynthOptions) -> anyhow::Result<Self> {
+        anyhow::ensure!(
+            o.rate_hz.is_finite() && o.rate_hz > 0.0,
+            "--rate-hz must be positive"
+        );
+        anyhow::ensure!(
+            o.duration_s.is_finite() && o.duration_s >= 0.0,
+            "--duration must be non-negative"
+        );
+        let tc = truth_config(cfg, o.perturb, o.seed);
+        let twin = AnyTwin::new(&tc).map_err(|e| anyhow::anyhow!("truth twin: {e}"))?;
+        Ok(Self {
+            dt: twin.dt(),
+            twin,
+            noise: Noise::new(o.seed),
+            rate_hz: o.rate_hz,
+            k: 0,
+            n: (o.duration_s * o.rate_hz).floor() as u64 + 1,
+            steps: 0,
+            omega: rpm_to_rad_s(cfg.operation.surface_rpm),
+            w0: kn_to_n(cfg.operation.wob_kn),
+            tool_on: cfg.tool.enabled,
+            depth_m: cfg.string_length_m(),
+        })
+    }
+
+    /// Number of samples the stream yields.
+    pub fn len(&self) -> u64 {
+        self.n
+    }
+
+    /// True if the stream yields nothing.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+}
+
+impl Iterator for SynthStream {
+    type Item = (SurfaceSample, Truth);
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.k >= self.n {
+            return None;
+        }
+        let t = self.k as f64 / self.rate_hz;
+        let target = (t / self.dt).round() as u64;
+        let mut e = self.twin.estimate();
+        while self.steps < target {
+            self.steps += 1;
+            let ts = self.steps as f64 * self.dt;
+            e = self
+                .twin
+                .step(&SurfaceInput::new(ts, self.omega, self.w0, self.tool_on));
+        }
+        let surface = if self.k == 0 {
+            self.omega
+        } else {
+            e.surface_speed_rad_s
+        };
+        let nz = &mut self.noise;
+        let s = SurfaceSample {
+            seq: self.k,
+            source_time_s: t,
+            receive_time_s: t,
+            surface_speed_rad_s: surface + rpm_to_rad_s(NOISE_RPM) * nz.normal(),
+            surface_torque_nm: e.surface_torque_nm * (1.0 + NOISE_TORQUE_REL * nz.normal()),
+            hook_load_n: e.hook_load_n + kn_to_n(NOISE_HOOK_KN) * nz.normal(),
+            wob_n: self.w0,
+            bit_depth_m: self.depth_m,
+            flow_in_m3_s: f64::NAN,
+            valid: Channels(Channels::ALL & !Channels::FLOW),
+            tool_on: u8::from(self.tool_on),
+            _pad: [0; 3],
+        };
+        self.k += 1;
+        Some((s, Truth::from_estimate(t, &e)))
+    }
+}
+
+/// Run a [`SynthStream`] on its own big-stack thread; the samples arrive on the returned
+/// channel (bounded, so the generator runs only as far ahead as the consumer allows). A
+/// construction error arrives as the first (and only) item.
+pub fn spawn(
+    cfg: Config,
+    o: SynthOptions,
+) -> anyhow::Result<Receiver<anyhow::Result<(SurfaceSample, Truth)>>> {
+    let (tx, rx): (SyncSender<_>, _) = sync_channel(4096);
+    std::thread::Builder::new()
+        .name("synth".into())
+        .stack_size(TWIN_STACK_BYTES)
+        .spawn(move || match SynthStream::new(&cfg, &o) {
+            Ok(s) => {
+                for item in s {
+                    if tx.send(Ok(item)).is_err() {
+                        return;
+                    }
+                }
+            }
+            Err(e) => {
+                let _ = tx.send(Err(e));
+            }
+        })
+        .context("cannot start the synth thread")?;
+    Ok(rx)
+}
+
+/// Output format of [`write`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// CSV ([`crate::ingest::csv::WRITER_COLUMNS`] + [`TRUTH_COLUMNS`]).
+    Csv,
+    /// WITS0 record-01 metric frames (surface channels only; the truth goes to a side file).
+    Wits0,
+}
+
+/// What [`write`] wrote.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SynthSummary {
+    /// Samples written.
+    pub samples: u64,
+}
+
+/// Generate the stream and write it: CSV with the truth columns, or WITS0 frames (and, if
+/// `truth` is given, the truth as CSV there).
+pub fn write(
+    cfg: &Config,
+    o: &SynthOptions,
+    format: Format,
+    out: &mut dyn Write,
+    mut truth: Option<&mut dyn Write>,
+) -> anyhow::Result<SynthSummary> {
+    let rx = spawn(cfg.clone(), o.clone())?;
+    let mut n = 0u64;
+    match format {
+        Format::Csv => {
+            let mut w = CsvSurfaceWriter::with_extra_columns(out, &TRUTH_COLUMNS)?;
+            for item in rx {
+                let (s, tr) = item?;
+                w.write_with_extra(&s, &tr.display())?;
+                n += 1;
+            }
+            w.flush()?;
+        }
+        Format::Wits0 => {
+            let w = Wits0Writer::new(ItemMap::record01_metric()).with_decimals(6);
+            let mut tw = match truth.as_mut() {
+                Some(t) => Some(::csv::Writer::from_writer(&mut **t)),
+                None => None,
+            };
+            if let Some(tw) = tw.as_mut() {
+                tw.write_record(std::iter::once("t_s").chain(TRUTH_COLUMNS))?;
+            }
+            for item in rx {
+                let (s, tr) = item?;
+                out.write_all(w.frame_string(&s).as_bytes())?;
+                if let Some(tw) = tw.as_mut() {
+                    let d = tr.display();
+                    tw.write_record(std::iter::once(tr.t_s).chain(d).map(|v| v.to_string()))?;
+                }
+                n += 1;
+            }
+            if let Some(mut tw) = tw {
+                tw.flush()?;
+            }
+            out.flush()?;
+        }
+    }
+    Ok(SynthSummary { samples: n })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn noise_is_deterministic_and_normal() {
+        let mut a = Noise::new(5);
+        let mut b = Noise::new(5);
+        let xs: Vec<f64> = (0..20_000).map(|_| a.normal()).collect();
+        let ys: Vec<f64> = (0..20_000).map(|_| b.normal()).collect();
+        assert_eq!(xs, ys);
+        let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64;
+        assert!(
+            mean.abs() < 0.03 && (var - 1.0).abs() < 0.05,
+            "{mean} {var}"
+        );
+    }
+
+    #[test]
+    fn stream_is_deterministic() {
+        let mut cfg = Config::default();
+        cfg.sim.elements = 32;
+        cfg.sim.dt_s = 1e-3;
+        let o = SynthOptions {
+            rate_hz: 50.0,
+            duration_s: 1.0,
+            seed: 3,
+            perturb: 0.1,
+        };
+        let run = || {
+            let (tx, rx) = std::sync::mpsc::channel();
+            let (cfg, o) = (cfg.clone(), o.clone());
+            std::thread::Builder::new()
+                .stack_size(TWIN_STACK_BYTES)
+                .spawn(move || {
+                    let v: Vec<_> = SynthStream::new(&cfg, &o).unwrap().collect();
+                    tx.send(v).unwrap();
+                })
+                .unwrap();
+            rx.recv().unwrap()
+        };
+        let a = run();
+        assert_eq!(a.len(), 51);
+        assert_eq!(a, run());
+        assert!((a[10].0.source_time_s - 0.2).abs() < 1e-12);
+        assert!(a[50].1.bit_speed_rad_s.is_finite());
+    }
+}
