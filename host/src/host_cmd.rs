@@ -85,7 +85,7 @@ impl HostSummary {
         let r = &self.report;
         let s = &self.source;
         format!(
-            "samples: read {} | sent {} (+{} resent after reconnects) | consumed {} | rejected {} (unparseable {}, non-finite time {}, backwards time {}) | dropped {} (seq gaps seen by the kernel) | unacknowledged {}; estimates: received {} | lost {} (seq gaps); kernel losses {} reconnects {}; {:.2} s wall, {:.0} samples/s",
+            "samples: read {} | sent {} (+{} resent after reconnects) | consumed {} (by the serving kernel) | rejected {} (unparseable {}, non-finite time {}, backwards time {}) | dropped {} (seq gaps seen by the kernel) | unacknowledged {}; estimates: received {} | lost {} (seq gaps); kernel losses {} reconnects {}; {:.2} s wall, {:.0} samples/s",
             s.read,
             r.published,
             r.resent,
