@@ -38,9 +38,20 @@ fn hundred_thousand_samples_end_to_end_bit_identical_to_in_process() {
     let mut h = Proc::spawn(
         "host",
         &[
-            "host", "--input", csv.to_str().unwrap(), "--pace", "max", "--config",
-            cfg.to_str().unwrap(), "--instance", inst, "--record", rec.to_str().unwrap(),
-            "--out", out.to_str().unwrap(), "--quiet",
+            "host",
+            "--input",
+            csv.to_str().unwrap(),
+            "--pace",
+            "max",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--instance",
+            inst,
+            "--record",
+            rec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
         ],
         None,
     );
@@ -70,8 +81,10 @@ fn hundred_thousand_samples_end_to_end_bit_identical_to_in_process() {
     assert!(r.problems.is_empty(), "{:?}", r.problems);
     assert_eq!(r.inputs.len(), n);
     for (a, b) in r.inputs.iter().zip(&inputs) {
-        assert_eq!((a.source_time_s.to_bits(), a.surface_speed_rad_s.to_bits()),
-                   (b.source_time_s.to_bits(), b.surface_speed_rad_s.to_bits()));
+        assert_eq!(
+            (a.source_time_s.to_bits(), a.surface_speed_rad_s.to_bits()),
+            (b.source_time_s.to_bits(), b.surface_speed_rad_s.to_bits())
+        );
     }
     let d = replay::compare(&r.estimates, &want);
     assert!(d.identical(), "{d:?}");
@@ -99,8 +112,16 @@ fn kill9_of_the_kernel_is_noticed_and_a_restarted_kernel_serves() {
     let mut h = Proc::spawn(
         "host",
         &[
-            "host", "--input", csv.to_str().unwrap(), "--pace", "x8", "--config",
-            cfg.to_str().unwrap(), "--instance", inst, "--quiet",
+            "host",
+            "--input",
+            csv.to_str().unwrap(),
+            "--pace",
+            "x8",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--instance",
+            inst,
+            "--quiet",
         ],
         None,
     );
@@ -115,7 +136,11 @@ fn kill9_of_the_kernel_is_noticed_and_a_restarted_kernel_serves() {
     let restart = Instant::now();
     let _k2 = Proc::spawn("kernel2", &["kernel", "--instance", inst], None);
     let (back, _) = h.wait_line("reconnected to kernel", Duration::from_secs(10));
-    eprintln!("KILL9-KERNEL recovery: kill -> reconnect {:?}, restart -> reconnect {:?}", back - killed, back - restart);
+    eprintln!(
+        "KILL9-KERNEL recovery: kill -> reconnect {:?}, restart -> reconnect {:?}",
+        back - killed,
+        back - restart
+    );
     let st = h.wait(T);
     let acc = accounting(&h);
     eprintln!("{acc}");
@@ -142,8 +167,16 @@ fn kill9_of_the_host_leaves_the_kernel_serving_the_next_host() {
     let mut h1 = Proc::spawn(
         "host1",
         &[
-            "host", "--input", long.to_str().unwrap(), "--pace", "x4", "--config",
-            cfg.to_str().unwrap(), "--instance", inst, "--quiet",
+            "host",
+            "--input",
+            long.to_str().unwrap(),
+            "--pace",
+            "x4",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--instance",
+            inst,
+            "--quiet",
         ],
         None,
     );
@@ -158,8 +191,16 @@ fn kill9_of_the_host_leaves_the_kernel_serving_the_next_host() {
     let mut h2 = Proc::spawn(
         "host2",
         &[
-            "host", "--input", short.to_str().unwrap(), "--pace", "max", "--config",
-            cfg.to_str().unwrap(), "--instance", inst, "--quiet",
+            "host",
+            "--input",
+            short.to_str().unwrap(),
+            "--pace",
+            "max",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--instance",
+            inst,
+            "--quiet",
         ],
         None,
     );

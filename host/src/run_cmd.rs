@@ -43,6 +43,9 @@ pub struct RunCmd {
     pub wait_arg: &'static str,
 }
 
+/// How long the supervisor waits after a kernel death before starting a new one.
+pub const RESTART_DELAY: Duration = Duration::from_millis(600);
+
 /// A kernel child process, restarted when it dies, terminated on drop.
 pub struct KernelSupervisor {
     stop: Arc<AtomicBool>,
@@ -110,6 +113,12 @@ impl KernelSupervisor {
                                 return;
                             }
                             eprintln!("kernel child exited ({status}); restarting it");
+                            // Let the host notice the loss first (peer timeout 500 ms): it then
+                            // re-advertises its configuration with the current first unacknowledged
+                            // seq. A kernel started earlier would read the stale advertisement in
+                            // the config history and count the samples its predecessor consumed
+                            // since then as dropped.
+                            std::thread::sleep(RESTART_DELAY);
                             match spawn_kernel(&exe, &args) {
                                 Ok(c) => {
                                     r.fetch_add(1, Ordering::SeqCst);

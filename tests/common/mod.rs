@@ -103,8 +103,12 @@ impl Proc {
 
     /// First stderr line containing `pat`, waiting at most `timeout`.
     pub fn wait_line(&self, pat: &str, timeout: Duration) -> (Instant, String) {
-        wait_line(&self.stderr, pat, timeout)
-            .unwrap_or_else(|| panic!("{}: no stderr line with {pat:?} within {timeout:?}", self.name))
+        wait_line(&self.stderr, pat, timeout).unwrap_or_else(|| {
+            panic!(
+                "{}: no stderr line with {pat:?} within {timeout:?}",
+                self.name
+            )
+        })
     }
 
     /// All stderr text.
