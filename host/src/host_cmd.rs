@@ -221,7 +221,7 @@ impl HostHandler for Out<'_> {
             let mut row = Row::from_estimate(&e.estimate);
             // Rig time (the twin's own clock starts at 0 at the first sample).
             row.t_s = e.estimate.input_time_s;
-            if let Err(err) = w.serialize(&row) {
+            if let Err(err) = w.serialize(row) {
                 eprintln!("estimate CSV stopped: {err}");
                 self.csv_error = Some(err.to_string());
                 self.csv = None;

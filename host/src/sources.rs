@@ -320,8 +320,7 @@ pub fn wits0_source(spec: &SourceSpec, rate_hz: Option<f64>) -> anyhow::Result<W
             let t0 = Instant::now();
             let mut r = Wits0Reader::new(reader, Wits0Config::default());
             let mut held = invalid_sample(0, 0.0, 0.0);
-            let mut k = 0u64;
-            while let Some(item) = r.next() {
+            for (k, item) in (0u64..).zip(r.by_ref()) {
                 let f = match item {
                     Ok(f) => f,
                     Err(e) => {
@@ -334,7 +333,6 @@ pub fn wits0_source(spec: &SourceSpec, rate_hz: Option<f64>) -> anyhow::Result<W
                 held.seq = k;
                 held.source_time_s = rate_hz.map_or(recv, |r| k as f64 / r);
                 held.receive_time_s = recv;
-                k += 1;
                 if tx.send(held).is_err() {
                     break;
                 }

@@ -328,10 +328,7 @@ pub fn write(
         }
         Format::Wits0 => {
             let w = Wits0Writer::new(ItemMap::record01_metric()).with_decimals(6);
-            let mut tw = match truth.as_mut() {
-                Some(t) => Some(::csv::Writer::from_writer(&mut **t)),
-                None => None,
-            };
+            let mut tw = truth.as_mut().map(|t| ::csv::Writer::from_writer(&mut **t));
             if let Some(tw) = tw.as_mut() {
                 tw.write_record(std::iter::once("t_s").chain(TRUTH_COLUMNS))?;
             }
@@ -397,7 +394,8 @@ mod tests {
         };
         let a = run();
         assert_eq!(a.len(), 51);
-        assert_eq!(a, run());
+        // Debug text: flow_in is NaN (no flow channel), and NaN != NaN.
+        assert_eq!(format!("{a:?}"), format!("{:?}", run()));
         assert!((a[10].0.source_time_s - 0.2).abs() < 1e-12);
         assert!(a[50].1.bit_speed_rad_s.is_finite());
     }
