@@ -1,14 +1,41 @@
 //! Item 8: zero heap allocations over 10⁴ steps, counted by a global allocator in this test
-//! binary (its own file, so the counting allocator sees nothing else).
+//! binary (its own file). Only the stepping thread's allocations are counted, so the test
+//! harness's own threads (output capture, timers) cannot make it fail.
 
-use std::alloc::System;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use drilltwin::kernel::{Config, SurfaceInput, Twin};
 use drilltwin::shared::config::Solver;
-use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
+
+struct Counting;
+
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        if COUNTING.with(|c| c.get()) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        if COUNTING.with(|c| c.get()) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(p, l, n) }
+    }
+}
 
 #[global_allocator]
-static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
+static GLOBAL: Counting = Counting;
 
 #[test]
 fn ten_thousand_steps_allocate_nothing() {
@@ -23,17 +50,25 @@ fn ten_thousand_steps_allocate_nothing() {
                 // lateral DOFs live and in contact part of the time: the full code path
                 twin.perturb_lateral(20, [0.09, 0.0], [0.5, 0.0]);
                 let omega = 12.566_370_614_359_172;
-                let region = Region::new(GLOBAL);
                 let mut acc = 0.0;
+                let before = ALLOCS.load(Ordering::Relaxed);
+                COUNTING.with(|c| c.set(true));
                 for k in 1..=10_000u64 {
                     let e = twin.step(&SurfaceInput::new(k as f64 * 1e-4, omega, 140e3, true));
-                    acc += e.bit_speed_rad_s;
+                    acc += e.bit_speed_rad_s + e.max_contact_force_n;
                 }
-                let stats = region.change();
+                COUNTING.with(|c| c.set(false));
+                let n = ALLOCS.load(Ordering::Relaxed) - before;
                 assert!(acc.is_finite());
-                assert_eq!(stats.allocations, 0, "{solver:?}: {stats:?}");
-                assert_eq!(stats.reallocations, 0, "{solver:?}: {stats:?}");
+                assert!(acc > 0.0);
+                assert_eq!(n, 0, "{solver:?}: {n} allocations in 10^4 steps");
             }
+            // The counter does count: a Vec on this thread is seen.
+            COUNTING.with(|c| c.set(true));
+            let v: Vec<u8> = Vec::with_capacity(std::hint::black_box(64));
+            COUNTING.with(|c| c.set(false));
+            drop(v);
+            assert!(ALLOCS.load(Ordering::Relaxed) >= 1);
         })
         .unwrap()
         .join()

@@ -884,6 +884,10 @@ mod tests {
             Self { stop, handle }
         }
         fn stop(self) -> KernelReport {
+            // Give the runner time to read the host's last heartbeat (FINISHED/STOPPING) before it
+            // is told to stop: the session's end reason is part of what these tests check, and
+            // on a loaded 2-core CI machine the runner thread may not have been scheduled yet.
+            std::thread::sleep(Duration::from_millis(1000));
             self.stop.store(true, Ordering::Relaxed);
             self.handle.join().unwrap().unwrap()
         }
