@@ -5,9 +5,11 @@
 //! replay ([`record`]), spectra and summary metrics ([`analysis`]), the paper's figures
 //! ([`plot`]) and the live soft sensor over iceoryx2 shared memory ([`ipc`], [`runner`] on the
 //! kernel side, [`live`] on the host side).
+//! [`bench`] has the step and IPC benchmarks behind `drilltwin bench`.
 //! Nothing about the physics lives here: every run calls `drilltwin_kernel::Twin::step`.
 
 pub mod analysis;
+pub mod bench;
 pub mod cli;
 pub mod config_file;
 pub mod ingest;

@@ -1,0 +1,72 @@
+//! Shared set-up of the step benchmarks: a twin of the paper case at a chosen size, solver and
+//! tool state, stepped through a warm-up so the timed steps start from a developed state
+//! (rotating, stick–slip and tool pulses under way) rather than from the initial static state.
+
+use drilltwin::host::twin_any::{AnyTwin, TWIN_STACK_BYTES};
+use drilltwin::shared::config::{Config, Solver};
+use drilltwin::shared::units::{kn_to_n, rpm_to_rad_s};
+use drilltwin::shared::{Estimate, SurfaceInput};
+
+/// A warmed-up twin and the constant surface input it is driven with.
+pub struct Bench {
+    twin: AnyTwin,
+    omega: f64,
+    w0: f64,
+    tool_on: bool,
+    dt: f64,
+    t: f64,
+}
+
+impl Bench {
+    /// The paper case (embedded default, composite BHA) with `elements` elements, `solver`, the
+    /// tool on or off, stepped for `warmup_s` simulated seconds. Built on a thread with a large
+    /// stack (twins are constructed on the stack before they are boxed).
+    pub fn warmed(elements: u32, solver: Solver, tool: bool, warmup_s: f64) -> Self {
+        std::thread::Builder::new()
+            .stack_size(TWIN_STACK_BYTES)
+            .spawn(move || {
+                let mut cfg = Config::paper(true);
+                cfg.sim.elements = elements;
+                cfg.sim.solver = solver;
+                cfg.tool.enabled = tool;
+                let twin = AnyTwin::new(&cfg).expect("paper case is valid");
+                let dt = twin.dt();
+                let mut b = Bench {
+                    twin,
+                    omega: rpm_to_rad_s(cfg.operation.surface_rpm),
+                    w0: kn_to_n(cfg.operation.wob_kn),
+                    tool_on: tool,
+                    dt,
+                    t: 0.0,
+                };
+                for _ in 0..(warmup_s / dt).round() as u64 {
+                    b.step();
+                }
+                b
+            })
+            .expect("spawn set-up thread")
+            .join()
+            .expect("set-up thread")
+    }
+
+    /// One step with the constant input.
+    #[inline]
+    pub fn step(&mut self) -> Estimate {
+        self.t += self.dt;
+        let input = SurfaceInput::new(self.t, self.omega, self.w0, self.tool_on);
+        self.twin.step(std::hint::black_box(&input))
+    }
+}
+
+/// The compiled sizes benchmarked.
+#[allow(dead_code)] // used by `step` only; gungraun needs literal arguments
+pub const SIZES: [u32; 4] = [32, 64, 128, 256];
+
+/// Benchmark label of a solver.
+#[allow(dead_code)] // used by `step` only
+pub fn solver_label(s: Solver) -> &'static str {
+    match s {
+        Solver::Direct => "direct",
+        Solver::NodeIteration => "node_iteration",
+    }
+}
