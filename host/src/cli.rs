@@ -9,7 +9,9 @@
 //! * `drilltwin host` — stream a CSV file or a WITS0 feed to a kernel ([`crate::host_cmd`],
 //!   [`crate::sources`]);
 //! * `drilltwin synth` — write a synthetic rig stream with its truth ([`crate::synth`]);
-//! * `drilltwin replay` / `drilltwin export` — re-run or export a recording ([`crate::replay`]).
+//! * `drilltwin replay` / `drilltwin export` — re-run or export a recording ([`crate::replay`]);
+//! * `drilltwin bench step|ipc` — step-time distribution (both solvers, paper + contact case) and
+//!   IPC round trip ([`crate::bench`]).
 //!
 //! Exit codes: 0 success, 2 bad configuration or arguments, 1 any other failure.
 
@@ -101,6 +103,12 @@ impl From<InterpChoice> for Interpolation {
 pub enum Command {
     /// Print the full default configuration (the paper's case) as commented TOML.
     Config,
+    /// Benchmarks: per-step timing of the kernel (`bench step`) and the IPC round trip (`bench ipc`).
+    Bench {
+        /// Which benchmark.
+        #[command(subcommand)]
+        what: crate::bench::BenchCommand,
+    },
     /// Simulate the paper's case: conventional vs composite BHA, plots, summary, table.
     Simulate {
         /// Configuration file (TOML); keys it leaves out take the embedded defaults.
@@ -296,6 +304,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             print!("{}", config_file::DEFAULT_TOML);
             Ok(())
         }
+        Command::Bench { what } => crate::bench::main(what),
         Command::Simulate {
             config,
             bha,
