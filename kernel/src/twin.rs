@@ -25,7 +25,7 @@ use crate::element;
 use crate::estimator::Severity;
 use crate::model::Model;
 use crate::newmark::Newmark;
-use crate::solver::{Blocks, Chain, M4, V4, thomas};
+use crate::solver::{Blocks, Chain, Factor, M4, V4, thomas};
 
 /// Newmark state of a scalar DOF group.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -128,9 +128,12 @@ pub(crate) struct System<const N: usize> {
     pub la_m: Blocks<N>,
     /// Lateral fluid drag on v, w (diagonal).
     pub la_c: [f64; N],
-    /// Effective (Newmark) axial and torsional matrices (constant).
+    /// Effective (Newmark) axial and torsional matrices (constant) and their factorisations
+    /// (all rows but the bit's).
     pub ax_hat: Chain<N>,
     pub to_hat: Chain<N>,
+    pub ax_fact: Factor<N>,
+    pub to_fact: Factor<N>,
     /// Effective lateral matrix of this step (K_N refreshed) and its diagonal inverses.
     pub la_hat: Blocks<N>,
     pub la_dinv: [M4; N],
@@ -555,11 +558,15 @@ impl<const N: usize> Twin<N> {
                 nm.update(self.work.ax_x[i], self.ax.x[i], self.ax.v[i], self.ax.a[i]);
             (self.to.x[i], self.to.v[i], self.to.a[i]) =
                 nm.update(self.work.to_x[i], self.to.x[i], self.to.v[i], self.to.a[i]);
-            let x1 = self.work.la_x[i];
-            let a1 = (x1 - self.la.x[i]) * nm.a0 - self.la.v[i] * nm.a2 - self.la.a[i] * nm.a3;
-            self.la.v[i] += self.la.a[i] * nm.a6 + a1 * nm.a7;
-            self.la.a[i] = a1;
-            self.la.x[i] = x1;
+        }
+        if self.lateral_live {
+            for i in 0..N {
+                let x1 = self.work.la_x[i];
+                let a1 = (x1 - self.la.x[i]) * nm.a0 - self.la.v[i] * nm.a2 - self.la.a[i] * nm.a3;
+                self.la.v[i] += self.la.a[i] * nm.a6 + a1 * nm.a7;
+                self.la.a[i] = a1;
+                self.la.x[i] = x1;
+            }
         }
         self.stuck = self.work.bit_stuck;
 
@@ -678,35 +685,41 @@ impl<const N: usize> Twin<N> {
                 + beta * self.sys.to_k.row_mul(zt, i)
                 + self.sys.to_c[i] * zt[i];
         }
-        // Lateral: y and z in la_rhs / la_x scratch.
-        for i in 0..N {
-            let (x, v, a) = (self.la.x[i], self.la.v[i], self.la.a[i]);
-            self.work.la_rhs[i] = x * nm.a0 + v * nm.a2 + a * nm.a3;
-            self.work.la_x[i] = x * nm.a1 + v * nm.a4 + a * nm.a5;
-        }
-        for i in 0..N {
-            let z = self.work.la_x[i];
-            let mut r = self.sys.la_m.row_mul(&self.work.la_rhs, i)
-                + self.sys.la_m.row_mul(&self.work.la_x, i) * alpha
-                + self.sys.la_k.row_mul(&self.work.la_x, i) * beta;
-            r[0] += self.sys.la_c[i] * z[0];
-            r[1] += self.sys.la_c[i] * z[1];
-            self.work.la_r[i] = r;
-        }
-        // Eccentric mass loads (MODEL.md §1.4), explicit from the state at t.
-        if self.sys.any_ecc {
+        // Lateral (only while live; otherwise R̂, state and iterate are exactly zero):
+        // R̂ = M(y + αz) + βK z + c∘z with y, z the history terms.
+        if self.lateral_live {
             for i in 0..N {
-                let me = self.sys.ecc[i];
-                if me == 0.0 {
-                    continue;
-                }
-                let th = self.theta_top + self.to.x[i];
-                let w = omega + self.to.v[i];
-                let acc = self.to.a[i];
-                let (s, c) = (libm::sin(th), libm::cos(th));
-                self.work.la_r[i][0] += me * (w * w * c + acc * s);
-                self.work.la_r[i][1] += me * (w * w * s - acc * c);
+                let (x, v, a) = (self.la.x[i], self.la.v[i], self.la.a[i]);
+                let z = x * nm.a1 + v * nm.a4 + a * nm.a5;
+                self.work.la_rhs[i] = x * nm.a0 + v * nm.a2 + a * nm.a3 + z * alpha;
+                self.work.la_x[i] = z;
             }
+            for i in 0..N {
+                let z = self.work.la_x[i];
+                let mut r = self.sys.la_m.row_mul(&self.work.la_rhs, i)
+                    + self.sys.la_k.row_mul(&self.work.la_x, i) * beta;
+                r[0] += self.sys.la_c[i] * z[0];
+                r[1] += self.sys.la_c[i] * z[1];
+                self.work.la_r[i] = r;
+            }
+            // Eccentric mass loads (MODEL.md §1.4), explicit from the state at t.
+            if self.sys.any_ecc {
+                for i in 0..N {
+                    let me = self.sys.ecc[i];
+                    if me == 0.0 {
+                        continue;
+                    }
+                    let th = self.theta_top + self.to.x[i];
+                    let w = omega + self.to.v[i];
+                    let acc = self.to.a[i];
+                    let (s, c) = (libm::sin(th), libm::cos(th));
+                    self.work.la_r[i][0] += me * (w * w * c + acc * s);
+                    self.work.la_r[i][1] += me * (w * w * s - acc * c);
+                }
+            }
+            // Bit lateral restraint.
+            self.work.la_r[N - 1][0] = 0.0;
+            self.work.la_r[N - 1][1] = 0.0;
         }
         // Tool pulses (MODEL.md §5, eq. 4).
         if let (Some(p), Some(t_on)) = (self.model.tool, self.tool_on_since) {
@@ -718,36 +731,38 @@ impl<const N: usize> Twin<N> {
                 self.work.ax_r[u] -= f;
             }
         }
-        // Bit lateral restraint.
-        self.work.la_r[N - 1][0] = 0.0;
-        self.work.la_r[N - 1][1] = 0.0;
         // Predictor.
         for i in 0..N {
             self.work.ax_x[i] = nm.predict(self.ax.x[i], self.ax.v[i], self.ax.a[i]);
             self.work.to_x[i] = nm.predict(self.to.x[i], self.to.v[i], self.to.a[i]);
-            let mut x = self.la.x[i] + self.la.v[i] * nm.dt + self.la.a[i] * (0.5 * nm.dt * nm.dt);
-            if i == N - 1 {
-                x[0] = 0.0;
-                x[1] = 0.0;
+        }
+        if self.lateral_live {
+            for i in 0..N {
+                let mut x =
+                    self.la.x[i] + self.la.v[i] * nm.dt + self.la.a[i] * (0.5 * nm.dt * nm.dt);
+                if i == N - 1 {
+                    x[0] = 0.0;
+                    x[1] = 0.0;
+                }
+                self.work.la_x[i] = x;
             }
-            self.work.la_x[i] = x;
         }
     }
 
+    /// All state finite? Accumulates `x·0`, which is 0 for every finite x and NaN for ±inf or
+    /// NaN, so one branch-free pass decides (no overflow as a plain sum could).
     fn state_finite(&self) -> bool {
-        let s = |a: &[f64; N]| a.iter().all(|x| x.is_finite());
-        let l = |a: &[V4; N]| a.iter().all(|x| x.iter().all(|y| y.is_finite()));
-        s(&self.ax.x)
-            && s(&self.ax.v)
-            && s(&self.ax.a)
-            && s(&self.to.x)
-            && s(&self.to.v)
-            && s(&self.to.a)
-            && l(&self.la.x)
-            && l(&self.la.v)
-            && l(&self.la.a)
-            && self.work.bit_force.is_finite()
-            && self.work.bit_torque.is_finite()
+        let mut acc = self.work.bit_force * 0.0 + self.work.bit_torque * 0.0;
+        for i in 0..N {
+            acc += (self.ax.x[i] + self.ax.v[i] + self.ax.a[i]) * 0.0;
+            acc += (self.to.x[i] + self.to.v[i] + self.to.a[i]) * 0.0;
+        }
+        if self.lateral_live {
+            for i in 0..N {
+                acc += (self.la.x[i].sum() + self.la.v[i].sum() + self.la.a[i].sum()) * 0.0;
+            }
+        }
+        acc == 0.0
     }
 
     // ---------------------------------------------------------------------------------------
@@ -827,9 +842,13 @@ impl<const N: usize> Twin<N> {
         for i in 0..N {
             tr = tr.max(libm::fabs(self.work.ax_x[i] - self.ax.x[i]));
             rot = rot.max(libm::fabs(self.work.to_x[i] - self.to.x[i]));
-            let d = self.work.la_x[i] - self.la.x[i];
-            tr = tr.max(libm::fabs(d[0])).max(libm::fabs(d[1]));
-            rot = rot.max(libm::fabs(d[2])).max(libm::fabs(d[3]));
+        }
+        if self.lateral_live {
+            for i in 0..N {
+                let d = self.work.la_x[i] - self.la.x[i];
+                tr = tr.max(libm::fabs(d[0])).max(libm::fabs(d[1]));
+                rot = rot.max(libm::fabs(d[2])).max(libm::fabs(d[3]));
+            }
         }
         (tr.max(INC_FLOOR), rot.max(INC_FLOOR))
     }
@@ -1035,6 +1054,14 @@ impl<const N: usize> System<N> {
             la_c: [0.0; N],
             ax_hat: Chain::zeros(),
             to_hat: Chain::zeros(),
+            ax_fact: Factor {
+                inv: [0.0; N],
+                cp: [0.0; N],
+            },
+            to_fact: Factor {
+                inv: [0.0; N],
+                cp: [0.0; N],
+            },
             la_hat: Blocks::zeros(),
             la_dinv: [M4::zeros(); N],
             gravity: [0.0; N],
@@ -1094,6 +1121,8 @@ impl<const N: usize> System<N> {
             s.to_hat.d[i] = kl * s.to_k.d[i] + nm.a0 * s.to_m.d[i] + nm.a1 * s.to_c[i];
             s.to_hat.o[i] = kl * s.to_k.o[i] + nm.a0 * s.to_m.o[i];
         }
+        s.ax_fact = Factor::new(&s.ax_hat.d, &s.ax_hat.o);
+        s.to_fact = Factor::new(&s.to_hat.d, &s.to_hat.o);
         s
     }
 }

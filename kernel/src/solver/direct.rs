@@ -30,10 +30,10 @@ impl<const N: usize> Twin<N> {
             // Axial chain, with the rock spring's tangent on the bit row while it is active.
             let h_ax = self.ax_hist(b);
             let (_, f_now) = self.bit_axial_local(self.work.ax_x[b - 1]);
-            let d = &mut self.work.scratch_a;
+            // Only the bit row differs from the constant matrix: the prefactored solve applies.
             let r = &mut self.work.scratch_b;
-            *d = self.sys.ax_hat.d;
             *r = self.work.ax_r;
+            let mut d_last = self.sys.ax_hat.d[b];
             let l = self.loads;
             match self.model.bit_axial {
                 bit::Axial::RockSpring { stiffness, damping } if f_now > 0.0 => {
@@ -41,19 +41,18 @@ impl<const N: usize> Twin<N> {
                     let c0 = -stiffness * l.rock_u
                         + damping * (-nm.a1 * h_ax.u - nm.a4 * h_ax.v - nm.a5 * h_ax.a)
                         + l.harmonic;
-                    d[b] += kt;
+                    d_last += kt;
                     r[b] -= c0;
                 }
                 bit::Axial::RockSpring { .. } => {}
                 bit::Axial::Force => r[b] -= l.w_applied,
             }
-            thomas(
-                d,
+            self.sys.ax_fact.solve(
                 &self.sys.ax_hat.o,
                 r,
+                d_last,
                 None,
                 &mut self.work.scratch_c,
-                &mut self.work.scratch_d,
             );
             // Node-local correction of the bit at the new neighbour values, so the accepted state
             // always agrees with the bit's contact state (exact for the piecewise-linear spring).
@@ -72,8 +71,8 @@ impl<const N: usize> Twin<N> {
             let res = self.bit_torsion_local(self.work.to_x[b - 1], w);
             let d = &mut self.work.scratch_a;
             let r = &mut self.work.scratch_b;
-            *d = self.sys.to_hat.d;
             *r = self.work.to_r;
+            let mut rows_modified = false;
             for i in 0..b {
                 if let Some(wall) = self.model.wall[i] {
                     let c = &self.work.contact[i];
@@ -83,28 +82,46 @@ impl<const N: usize> Twin<N> {
                             + nm.velocity(phi0, self.to.x[i], self.to.v[i], self.to.a[i]);
                         let (t, rate) = wall.friction_torque(c.normal, self.work.whirl[i], spin);
                         let kk = rate * nm.a1;
-                        d[i] -= kk;
+                        if !rows_modified && kk != 0.0 {
+                            *d = self.sys.to_hat.d;
+                            rows_modified = true;
+                        }
+                        if kk != 0.0 {
+                            d[i] -= kk;
+                        }
                         r[i] += t - kk * phi0;
                     }
                 }
             }
+            let mut d_last = self.sys.to_hat.d[b];
             let fixed = if res.stuck {
                 Some(res.phi)
             } else {
                 let om = self.loads.omega + nm.velocity(res.phi, h.u, h.v, h.a);
                 let slope = w.max(0.0) * self.model.bit.radius * self.model.bit.dmu(om) * nm.a1;
-                d[b] += slope;
+                d_last += slope;
                 r[b] += -res.torque + slope * res.phi;
                 None
             };
-            thomas(
-                d,
-                &self.sys.to_hat.o,
-                r,
-                fixed,
-                &mut self.work.scratch_c,
-                &mut self.work.scratch_d,
-            );
+            if rows_modified {
+                d[b] = d_last;
+                thomas(
+                    d,
+                    &self.sys.to_hat.o,
+                    r,
+                    fixed,
+                    &mut self.work.scratch_c,
+                    &mut self.work.scratch_d,
+                );
+            } else {
+                self.sys.to_fact.solve(
+                    &self.sys.to_hat.o,
+                    r,
+                    d_last,
+                    fixed,
+                    &mut self.work.scratch_c,
+                );
+            }
             // Node-local stick/slip correction of the bit at the new neighbour values: accepted
             // twist, torque and stick state always agree, and a changed decision shows in ε.
             let res = self.bit_torsion_local(self.work.scratch_c[b - 1], w);

@@ -145,6 +145,73 @@ pub fn thomas<const N: usize>(
     ok
 }
 
+/// The constant part of a scalar Thomas factorisation: for rows 0..N−1 (all but the last, which
+/// carries the bit and changes from iteration to iteration) the reciprocal pivots and the
+/// modified super-diagonal. Computed once per matrix; a solve is then multiplications only.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Factor<const N: usize> {
+    /// 1 / pivot of rows 0..N−1.
+    pub inv: [f64; N],
+    /// Modified super-diagonal c'_i = o[i+1] / pivot_i of rows 0..N−1.
+    pub cp: [f64; N],
+}
+
+impl<const N: usize> Factor<N> {
+    /// Factor the first N − 1 rows of `(d, o)`.
+    pub fn new(d: &[f64; N], o: &[f64; N]) -> Self {
+        let mut f = Self {
+            inv: [0.0; N],
+            cp: [0.0; N],
+        };
+        for i in 0..N.saturating_sub(1) {
+            let piv = if i == 0 {
+                d[0]
+            } else {
+                d[i] - o[i] * f.cp[i - 1]
+            };
+            f.inv[i] = if piv != 0.0 && piv.is_finite() {
+                1.0 / piv
+            } else {
+                0.0
+            };
+            f.cp[i] = o[i + 1] * f.inv[i];
+        }
+        f
+    }
+
+    /// Solve `(d, o) x = rhs` where only the last diagonal may differ from the factored matrix
+    /// (`d_last`), or the last row is fixed to `x[N−1] = v`. Same result as [`thomas`] up to
+    /// rounding.
+    pub fn solve(
+        &self,
+        o: &[f64; N],
+        rhs: &[f64; N],
+        d_last: f64,
+        fixed_last: Option<f64>,
+        x: &mut [f64; N],
+    ) {
+        if N == 0 {
+            return;
+        }
+        let last = N - 1;
+        for i in 0..last {
+            x[i] = if i == 0 {
+                rhs[0] * self.inv[0]
+            } else {
+                (rhs[i] - o[i] * x[i - 1]) * self.inv[i]
+            };
+        }
+        x[last] = match fixed_last {
+            Some(v) => v,
+            None if last == 0 => rhs[0] / d_last,
+            None => (rhs[last] - o[last] * x[last - 1]) / (d_last - o[last] * self.cp[last - 1]),
+        };
+        for i in (0..last).rev() {
+            x[i] -= self.cp[i] * x[i + 1];
+        }
+    }
+}
+
 /// Block-Thomas factorisation of a [`Blocks`] matrix: `sinv[i] = S_i⁻¹`, `w[i] = o[i]ᵀ S_{i−1}⁻¹`
 /// with `S_0 = D_0`, `S_i = D_i − w[i] o[i]`. Returns `false` if a pivot is singular.
 pub fn block_factor<const N: usize>(
@@ -219,6 +286,25 @@ mod tests {
         assert!((x[N - 1] - 0.25).abs() < 1e-15);
         for i in 0..N - 1 {
             assert!((c.row_mul(&x, i) - rhs[i]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn prefactored_thomas_matches_full_thomas() {
+        const N: usize = 7;
+        let d = [4.0, 5.0, 6.0, 5.0, 4.0, 7.0, 3.0];
+        let o = [-1.0, -1.5, -2.0, -1.0, -0.5, -2.5, -1.2];
+        let rhs = [1.0, 2.0, -1.0, 0.5, 3.0, -2.0, 0.7];
+        let f = Factor::new(&d, &o);
+        let (mut a, mut b, mut w) = ([0.0; N], [0.0; N], [0.0; N]);
+        for (d_last, fixed) in [(3.0, None), (9.5, None), (3.0, Some(0.4))] {
+            let mut dd = d;
+            dd[N - 1] = d_last;
+            thomas(&dd, &o, &rhs, fixed, &mut a, &mut w);
+            f.solve(&o, &rhs, d_last, fixed, &mut b);
+            for i in 0..N {
+                assert!((a[i] - b[i]).abs() < 1e-13, "{i}: {} vs {}", a[i], b[i]);
+            }
         }
     }
 
