@@ -259,13 +259,7 @@ impl StepNs {
     pub fn from_samples(v: &mut [u32]) -> Self {
         v.sort_unstable();
         let n = v.len();
-        let at = |q: f64| -> u64 {
-            if n == 0 {
-                return 0;
-            }
-            let i = ((n as f64 * q).ceil() as usize).clamp(1, n) - 1;
-            u64::from(v[i])
-        };
+        let at = |q: f64| crate::live::percentile(v, q);
         let sum: u64 = v.iter().map(|&x| u64::from(x)).sum();
         Self {
             min: v.first().map_or(0, |&x| u64::from(x)),

@@ -636,6 +636,17 @@ pub fn run_host_source<H: HostHandler>(
 /// Acknowledge drained estimates to the runner at least every this many.
 const EST_ACK_STRIDE: u64 = 128;
 
+/// The `q`-quantile (nearest rank, `0 < q ≤ 1`) of an ascending slice; 0 for an empty slice.
+/// Shared by the latency statistics here and the step-time statistics of `drilltwin bench`.
+pub fn percentile<T: Copy + Into<u64>>(sorted: &[T], q: f64) -> u64 {
+    let n = sorted.len();
+    if n == 0 {
+        return 0;
+    }
+    let i = ((n as f64 * q).ceil() as usize).clamp(1, n) - 1;
+    sorted[i].into()
+}
+
 /// Round-trip latency percentiles, ns.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct LatencyStats {
@@ -656,13 +667,7 @@ impl LatencyStats {
     pub fn from_samples(v: &mut [u64]) -> Self {
         v.sort_unstable();
         let n = v.len();
-        let at = |q: f64| -> u64 {
-            if n == 0 {
-                return 0;
-            }
-            let i = ((n as f64 * q).ceil() as usize).clamp(1, n) - 1;
-            v[i]
-        };
+        let at = |q: f64| percentile(v, q);
         Self {
             n,
             p50: at(0.5),
