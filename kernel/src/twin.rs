@@ -165,6 +165,8 @@ pub(crate) struct Work<const N: usize> {
     pub scratch_d: [f64; N],
     pub la_tmp: [V4; N],
     pub la_dmod: [M4; N],
+    /// Torsional factorisation with the contact friction rates (rows from the first contact).
+    pub to_fmod: Factor<N>,
     /// The step whose lateral factorisation `la_sinv`/`la_w` holds (direct solver).
     pub factored_step: u64,
     pub la_sinv: [M4; N],
@@ -266,6 +268,10 @@ impl<const N: usize> Twin<N> {
                 scratch_d: [0.0; N],
                 la_tmp: [V4::zeros(); N],
                 la_dmod: [M4::zeros(); N],
+                to_fmod: Factor {
+                    inv: [0.0; N],
+                    cp: [0.0; N],
+                },
                 factored_step: u64::MAX,
                 la_sinv: [M4::zeros(); N],
                 la_w: [M4::zeros(); N],
@@ -783,11 +789,18 @@ impl<const N: usize> Twin<N> {
     pub(crate) fn bit_axial_local(&self, above: f64) -> (f64, f64) {
         let b = N - 1;
         let rhs = self.work.ax_r[b] - self.sys.ax_hat.o[b] * above;
+        self.bit_axial_row(self.sys.ax_hat.d[b], rhs)
+    }
+
+    /// Solve the bit's axial row `k̂ u = rhs − F_bit(u)` (a node-local row, or the chain
+    /// condensed onto the bit). Returns (u, bit force).
+    pub(crate) fn bit_axial_row(&self, khat: f64, rhs: f64) -> (f64, f64) {
+        let b = N - 1;
         let l = self.loads;
         bit::solve_axial(
             self.model.bit_axial,
             &self.nm,
-            self.sys.ax_hat.d[b],
+            khat,
             rhs,
             self.ax_hist(b),
             l.rock_u,
@@ -810,10 +823,17 @@ impl<const N: usize> Twin<N> {
     pub(crate) fn bit_torsion_local(&self, above: f64, w: f64) -> bit::TorsionResult {
         let b = N - 1;
         let rhs = self.work.to_r[b] - self.sys.to_hat.o[b] * above;
+        self.bit_torsion_row(self.sys.to_hat.d[b], rhs, w)
+    }
+
+    /// Stick/slip solve of the bit's torsional row `k̂ φ = rhs − T_bit(φ)` (a node-local row, or
+    /// the chain condensed onto the bit) for bit force `w`.
+    pub(crate) fn bit_torsion_row(&self, khat: f64, rhs: f64, w: f64) -> bit::TorsionResult {
+        let b = N - 1;
         bit::solve_torsion(
             &self.model.bit,
             &self.nm,
-            self.sys.to_hat.d[b],
+            khat,
             rhs,
             self.to_hist(b),
             self.loads.omega,

@@ -1,19 +1,28 @@
 //! Direct block-tridiagonal solve of the Newmark-effective system (MODEL.md §8.4): scalar Thomas
 //! for the axial and torsional chains, block Thomas for the lateral 4×4 chain.
 //!
-//! The local nonlinearities are linearised at the current iterate and the global system is
-//! solved exactly; this repeats (bounded by `max_sweeps`) until the increment test of §8.2
-//! passes, a Newton-like iteration with the same fixed point as converged node iteration:
-//! * bit axial: the rock spring's tangent k_r + a1 c_r on the bit's diagonal while it is active;
-//! * bit torsion: the node-local stick/slip oracle of §4 decides; a stuck bit is a fixed row
-//!   (φ_b = φ*), a slipping bit adds the slope of the velocity-weakening torque;
-//! * contact: `dF_n/dr · n nᵀ` on the node's lateral diagonal block, the friction moment's
-//!   rate on its torsional diagonal.
+//! The bit is the last node of both scalar chains, so the chains are *condensed* onto it
+//! (forward elimination of every node above, [`Factor::condense`]): the bit's condensed row
+//! `k̂_c x_b = b_c − load(x_b)` is its exact equation with the whole string attached, and the
+//! node-local laws solve it exactly, after which back substitution gives the rest of the chain:
+//! * bit axial: the unilateral rock spring / applied WOB of §3.2 ([`crate::bit::solve_axial`]),
+//!   exact for the piecewise-linear spring;
+//! * bit torsion: the implicit stick/slip procedure of §4 ([`crate::bit::solve_torsion`]) with the
+//!   bit force of the same step: the stick test compares the *whole string's* holding torque
+//!   with T_s, so the stick/slip decision cannot flip between iterations.
+//!
+//! Axial does not depend on torsion and torsion only on the bit force, so without wellbore
+//! contact one pass (axial, then torsion) is the exact solution of the step, at any Δt: the
+//! solver stops after it and reports ε = 0. With contact the wall loads are linearised at the
+//! current iterate (`dF_n/dr · n nᵀ` on the node's lateral diagonal block, the friction
+//! moment's rate on its torsional diagonal) and the pass repeats, bounded by `max_sweeps`,
+//! until the increment test of §8.2 passes — a Newton-like iteration with the same fixed point
+//! as converged node iteration. Only the rows from the first contact node down are refactored.
 //!
 //! Without contact the lateral factorisation is computed once per step and reused.
 
-use super::{V4, block_factor, block_solve, thomas};
-use crate::bit;
+use super::{Factor, V4, block_factor, block_solve};
+
 use crate::twin::Twin;
 
 impl<const N: usize> Twin<N> {
@@ -27,105 +36,72 @@ impl<const N: usize> Twin<N> {
             k += 1;
             let mut delta = [0.0f64; 2];
 
-            // Axial chain, with the rock spring's tangent on the bit row while it is active.
-            let h_ax = self.ax_hist(b);
-            let (_, f_now) = self.bit_axial_local(self.work.ax_x[b - 1]);
-            // Only the bit row differs from the constant matrix: the prefactored solve applies.
-            let r = &mut self.work.scratch_b;
-            *r = self.work.ax_r;
-            let mut d_last = self.sys.ax_hat.d[b];
-            let l = self.loads;
-            match self.model.bit_axial {
-                bit::Axial::RockSpring { stiffness, damping } if f_now > 0.0 => {
-                    let kt = stiffness + damping * nm.a1;
-                    let c0 = -stiffness * l.rock_u
-                        + damping * (-nm.a1 * h_ax.u - nm.a4 * h_ax.v - nm.a5 * h_ax.a)
-                        + l.harmonic;
-                    d_last += kt;
-                    r[b] -= c0;
-                }
-                bit::Axial::RockSpring { .. } => {}
-                bit::Axial::Force => r[b] -= l.w_applied,
-            }
-            self.sys.ax_fact.solve(
+            // Axial chain condensed onto the bit; the rock spring / WOB law solves its row.
+            let (kc, bc) = self.sys.ax_fact.condense(
                 &self.sys.ax_hat.o,
-                r,
-                d_last,
-                None,
+                &self.work.ax_r,
+                self.sys.ax_hat.d[b],
                 &mut self.work.scratch_c,
             );
-            // Node-local correction of the bit at the new neighbour values, so the accepted state
-            // always agrees with the bit's contact state (exact for the piecewise-linear spring).
-            let (u, f) = self.bit_axial_local(self.work.scratch_c[b - 1]);
-            self.work.scratch_c[b] = u;
+            let (u, f) = self.bit_axial_row(kc, bc);
+            self.sys
+                .ax_fact
+                .back_substitute(&mut self.work.scratch_c, u);
             self.work.bit_force = f;
             for i in 0..N {
                 delta[0] = delta[0].max(libm::fabs(self.work.scratch_c[i] - self.work.ax_x[i]));
             }
             self.work.ax_x = self.work.scratch_c;
 
-            // Torsional chain: contact friction rates on the diagonals; a stuck bit is a fixed
-            // row, a slipping bit adds the slope of the velocity-weakening torque.
+            // Torsional chain: contact friction rates on the diagonals (refactored from the
+            // first contact row), then condensed onto the bit for the stick/slip law.
             let w = self.torque_wob();
-            let h = self.to_hist(b);
-            let res = self.bit_torsion_local(self.work.to_x[b - 1], w);
-            let d = &mut self.work.scratch_a;
-            let r = &mut self.work.scratch_b;
-            *r = self.work.to_r;
-            let mut rows_modified = false;
+            let mut contact_used = false;
+            let mut first_mod = N;
+            self.work.scratch_b = self.work.to_r;
             for i in 0..b {
                 if let Some(wall) = self.model.wall[i] {
                     let c = &self.work.contact[i];
                     if c.normal > 0.0 {
+                        contact_used = true;
                         let phi0 = self.work.to_x[i];
                         let spin = self.loads.omega
                             + nm.velocity(phi0, self.to.x[i], self.to.v[i], self.to.a[i]);
                         let (t, rate) = wall.friction_torque(c.normal, self.work.whirl[i], spin);
                         let kk = rate * nm.a1;
-                        if !rows_modified && kk != 0.0 {
-                            *d = self.sys.to_hat.d;
-                            rows_modified = true;
-                        }
                         if kk != 0.0 {
-                            d[i] -= kk;
+                            if first_mod == N {
+                                self.work.scratch_a = self.sys.to_hat.d;
+                                first_mod = i;
+                            }
+                            self.work.scratch_a[i] -= kk;
                         }
-                        r[i] += t - kk * phi0;
+                        self.work.scratch_b[i] += t - kk * phi0;
                     }
                 }
             }
-            let mut d_last = self.sys.to_hat.d[b];
-            let fixed = if res.stuck {
-                Some(res.phi)
+            let fact: &Factor<N> = if first_mod < N {
+                let m = &mut self.work.to_fmod;
+                m.inv[..first_mod].copy_from_slice(&self.sys.to_fact.inv[..first_mod]);
+                m.cp[..first_mod].copy_from_slice(&self.sys.to_fact.cp[..first_mod]);
+                m.refactor_from(&self.work.scratch_a, &self.sys.to_hat.o, first_mod);
+                &self.work.to_fmod
             } else {
-                let om = self.loads.omega + nm.velocity(res.phi, h.u, h.v, h.a);
-                let slope = w.max(0.0) * self.model.bit.radius * self.model.bit.dmu(om) * nm.a1;
-                d_last += slope;
-                r[b] += -res.torque + slope * res.phi;
-                None
+                &self.sys.to_fact
             };
-            if rows_modified {
-                d[b] = d_last;
-                thomas(
-                    d,
-                    &self.sys.to_hat.o,
-                    r,
-                    fixed,
-                    &mut self.work.scratch_c,
-                    &mut self.work.scratch_d,
-                );
+            let (kc, bc) = fact.condense(
+                &self.sys.to_hat.o,
+                &self.work.scratch_b,
+                self.sys.to_hat.d[b],
+                &mut self.work.scratch_c,
+            );
+            let res = self.bit_torsion_row(kc, bc, w);
+            let fact: &Factor<N> = if first_mod < N {
+                &self.work.to_fmod
             } else {
-                self.sys.to_fact.solve(
-                    &self.sys.to_hat.o,
-                    r,
-                    d_last,
-                    fixed,
-                    &mut self.work.scratch_c,
-                );
-            }
-            // Node-local stick/slip correction of the bit at the new neighbour values: accepted
-            // twist, torque and stick state always agree, and a changed decision shows in ε.
-            let res = self.bit_torsion_local(self.work.scratch_c[b - 1], w);
-            self.work.scratch_c[b] = res.phi;
+                &self.sys.to_fact
+            };
+            fact.back_substitute(&mut self.work.scratch_c, res.phi);
             self.work.bit_torque = res.torque;
             self.work.bit_stuck = res.stuck;
             for i in 0..N {
@@ -135,9 +111,15 @@ impl<const N: usize> Twin<N> {
 
             // Lateral chain.
             if self.lateral_live {
-                self.solve_lateral_direct(&mut delta);
+                contact_used |= self.solve_lateral_direct(&mut delta);
             }
 
+            if !contact_used {
+                // No wall load was linearised in this pass and none is active at its result:
+                // the pass solved the step exactly.
+                eps = 0.0;
+                break;
+            }
             let (s_tr, s_rot) = self.increment_scales();
             eps = (delta[0] / s_tr).max(delta[1] / s_rot);
             if !eps.is_finite() || eps <= self.tolerance {
@@ -148,7 +130,9 @@ impl<const N: usize> Twin<N> {
     }
 
     /// One direct solve of the lateral chain with contact tangents at the current iterate.
-    fn solve_lateral_direct(&mut self, delta: &mut [f64; 2]) {
+    /// Returns whether any node was in contact before or after the solve (the pass was then
+    /// not exact).
+    fn solve_lateral_direct(&mut self, delta: &mut [f64; 2]) -> bool {
         let nm = self.nm;
         let b = N - 1;
         let any_contact = self.work.contact.iter().any(|c| c.normal > 0.0);
@@ -203,14 +187,17 @@ impl<const N: usize> Twin<N> {
         }
         self.work.la_x = self.work.la_tmp;
         // Contact at the new iterate.
+        let mut contact_after = false;
         for i in 0..b {
             if let Some(wall) = self.model.wall[i] {
                 let x = self.work.la_x[i];
                 let spin = self.spin(i, self.work.to_x[i]);
                 let c = wall.evaluate([x[0], x[1]], self.la_pos_vel(i, &x), spin, nm.a1);
+                contact_after |= c.normal > 0.0;
                 self.work.whirl[i] = c.whirl;
                 self.work.contact[i] = c;
             }
         }
+        any_contact || contact_after
     }
 }

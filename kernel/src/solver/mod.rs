@@ -210,6 +210,71 @@ impl<const N: usize> Factor<N> {
             x[i] -= self.cp[i] * x[i + 1];
         }
     }
+
+    /// Static condensation onto the last node (MODEL.md §8.4): forward-eliminate `rhs` through
+    /// the factored rows into `g` and return `(k̂_c, b_c)`, the last row with every node above it
+    /// eliminated, so that `k̂_c x_last = b_c − load(x_last)` is the *exact* scalar equation of
+    /// the last node (the bit) for any node-local load law. `d_last` is the last diagonal. Finish
+    /// with [`Factor::back_substitute`] once `x_last` is known.
+    pub fn condense(
+        &self,
+        o: &[f64; N],
+        rhs: &[f64; N],
+        d_last: f64,
+        g: &mut [f64; N],
+    ) -> (f64, f64) {
+        if N == 0 {
+            return (1.0, 0.0);
+        }
+        let last = N - 1;
+        for i in 0..last {
+            g[i] = if i == 0 {
+                rhs[0] * self.inv[0]
+            } else {
+                (rhs[i] - o[i] * g[i - 1]) * self.inv[i]
+            };
+        }
+        if last == 0 {
+            (d_last, rhs[0])
+        } else {
+            (
+                d_last - o[last] * self.cp[last - 1],
+                rhs[last] - o[last] * g[last - 1],
+            )
+        }
+    }
+
+    /// Back substitution after [`Factor::condense`]: `g` becomes the solution with last value
+    /// `x_last`.
+    pub fn back_substitute(&self, g: &mut [f64; N], x_last: f64) {
+        if N == 0 {
+            return;
+        }
+        let last = N - 1;
+        g[last] = x_last;
+        for i in (0..last).rev() {
+            g[i] -= self.cp[i] * g[i + 1];
+        }
+    }
+
+    /// Re-factor rows `first..N−1` for the diagonal `d` (rows above `first` must already hold
+    /// the factorisation of a matrix that agrees with `d` there). Work is proportional to the
+    /// rows below `first`: a diagonal change near the bit costs only those rows.
+    pub fn refactor_from(&mut self, d: &[f64; N], o: &[f64; N], first: usize) {
+        for i in first..N.saturating_sub(1) {
+            let piv = if i == 0 {
+                d[0]
+            } else {
+                d[i] - o[i] * self.cp[i - 1]
+            };
+            self.inv[i] = if piv != 0.0 && piv.is_finite() {
+                1.0 / piv
+            } else {
+                0.0
+            };
+            self.cp[i] = o[i + 1] * self.inv[i];
+        }
+    }
 }
 
 /// Block-Thomas factorisation of a [`Blocks`] matrix: `sinv[i] = S_i⁻¹`, `w[i] = o[i]ᵀ S_{i−1}⁻¹`
@@ -306,6 +371,41 @@ mod tests {
                 assert!((a[i] - b[i]).abs() < 1e-13, "{i}: {} vs {}", a[i], b[i]);
             }
         }
+    }
+
+    #[test]
+    fn condensed_last_row_solves_the_chain_exactly() {
+        const N: usize = 7;
+        let d = [4.0, 5.0, 6.0, 5.0, 4.0, 7.0, 3.0];
+        let o = [-1.0, -1.5, -2.0, -1.0, -0.5, -2.5, -1.2];
+        let rhs = [1.0, 2.0, -1.0, 0.5, 3.0, -2.0, 0.7];
+        let f = Factor::new(&d, &o);
+        let mut g = [0.0; N];
+        let (kc, bc) = f.condense(&o, &rhs, d[N - 1], &mut g);
+        // A nonlinear last-node law: load(x) = 2 x³. Solve kc x = bc − 2x³ by bisection.
+        let (mut lo, mut hi) = (-10.0f64, 10.0f64);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if kc * mid - bc + 2.0 * mid * mid * mid > 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        f.back_substitute(&mut g, 0.5 * (lo + hi));
+        let c = Chain { d, o };
+        for i in 0..N - 1 {
+            assert!((c.row_mul(&g, i) - rhs[i]).abs() < 1e-12, "row {i}");
+        }
+        let x = g[N - 1];
+        assert!((c.row_mul(&g, N - 1) + 2.0 * x * x * x - rhs[N - 1]).abs() < 1e-10);
+        // Partial refactorisation equals a fresh one.
+        let mut d2 = d;
+        d2[4] += 3.0;
+        d2[5] -= 1.0;
+        let mut f2 = f;
+        f2.refactor_from(&d2, &o, 4);
+        assert_eq!(f2, Factor::new(&d2, &o));
     }
 
     #[test]
