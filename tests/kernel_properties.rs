@@ -79,6 +79,68 @@ fn node_iteration_converged_equals_direct_solve() {
     });
 }
 
+/// Item 3 with wall contact live: eccentric BHA sections and the node at the top of the BHA
+/// thrown into the wall, then 0.2 s of settling (as `drilltwin bench step`'s contact case), so
+/// the direct solver linearises the contact loads and refactors the lateral and torsional
+/// chains from the first contact row down on every iteration. Its converged steps equal
+/// converged node iteration, step after step. (The impact step itself is not compared: there
+/// the direct iteration can fail to converge — see benches/README.md.)
+#[test]
+fn direct_with_contact_equals_node_iteration() {
+    big_stack(|| {
+        let mut base = Config::paper(true);
+        base.sim.elements = 64;
+        base.sim.dt_s = 1e-4;
+        base.sim.tolerance = 1e-12;
+        base.sim.max_sweeps = 400;
+        base.sim.initial = drilltwin::shared::config::Initial::Steady;
+        for s in base.string.sections.iter_mut() {
+            if s.kind.is_bha() {
+                s.eccentricity_mm = 20.0;
+            }
+        }
+        let mut a = twin::<64>(&base);
+        let i = a.model().bha_top.expect("paper BHA");
+        let r = a.model().wall[i].expect("wall").clearance + 1e-3;
+        a.perturb_lateral(i, [r, 0.0], [0.5, 0.0]);
+        run(&mut a, 2_000, OMEGA, 140e3, true, 1000);
+        let mut contact_steps = 0;
+        for _ in 0..300 {
+            let mut b = a.clone();
+            b.set_solver(Solver::NodeIteration, 400, 1e-12).unwrap();
+            let input = SurfaceInput::new(a.time() + a.dt(), OMEGA, 140e3, true);
+            let before = state_vec(&a);
+            let ea = a.step(&input);
+            let eb = b.step(&input);
+            assert!(!ea.health.has(Health::NOT_CONVERGED), "direct: {ea:?}");
+            assert!(
+                !eb.health.has(Health::NOT_CONVERGED),
+                "node iteration: {eb:?}"
+            );
+            contact_steps += usize::from(ea.health.has(Health::CONTACT));
+            let (ta, ra) = state_vec(&a);
+            let (tb, rb) = state_vec(&b);
+            let inc = |x: &[f64], y: &[f64]| {
+                x.iter()
+                    .zip(y)
+                    .map(|(p, q)| (p - q).abs())
+                    .fold(0.0, f64::max)
+            };
+            let err_t = inc(&ta, &tb) / inc(&ta, &before.0).max(1e-12);
+            let err_r = inc(&ra, &rb) / inc(&ra, &before.1).max(1e-12);
+            assert!(
+                err_t < 1e-6 && err_r < 1e-6,
+                "t = {}: direct differs from node iteration: {err_t:e} {err_r:e}",
+                a.time()
+            );
+        }
+        assert!(
+            contact_steps > 100,
+            "contact on only {contact_steps} of 300 steps"
+        );
+    });
+}
+
 /// Item 3: with a tight bound the node iteration stops exactly at the bound and flags the step.
 #[test]
 fn node_iteration_stops_at_the_bound_and_flags() {
@@ -86,6 +148,9 @@ fn node_iteration_stops_at_the_bound_and_flags() {
         let mut cfg = Config::paper(true);
         cfg.sim.elements = 64;
         cfg.sim.solver = Solver::NodeIteration;
+        // The node iteration's operating point (README: defaults): at the default 1 ms the
+        // Gauss–Seidel sweeps do not converge within a practical bound.
+        cfg.sim.dt_s = 1e-4;
         cfg.sim.max_sweeps = 2;
         cfg.sim.tolerance = 1e-12;
         let mut t = twin::<64>(&cfg);

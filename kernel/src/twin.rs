@@ -169,6 +169,9 @@ pub(crate) struct Work<const N: usize> {
     pub to_fmod: Factor<N>,
     /// The step whose lateral factorisation `la_sinv`/`la_w` holds (direct solver).
     pub factored_step: u64,
+    /// First row of `la_sinv`/`la_w` factored with contact tangents (N: none, the stored
+    /// factorisation is this step's constant matrix).
+    pub la_fact_from: usize,
     pub la_sinv: [M4; N],
     pub la_w: [M4; N],
     pub la_rhs: [V4; N],
@@ -273,6 +276,7 @@ impl<const N: usize> Twin<N> {
                     cp: [0.0; N],
                 },
                 factored_step: u64::MAX,
+                la_fact_from: N,
                 la_sinv: [M4::zeros(); N],
                 la_w: [M4::zeros(); N],
                 la_rhs: [V4::zeros(); N],

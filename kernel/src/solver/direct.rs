@@ -21,7 +21,7 @@
 //!
 //! Without contact the lateral factorisation is computed once per step and reused.
 
-use super::{Factor, V4, block_factor, block_solve};
+use super::{Factor, V4, block_factor_from, block_solve};
 
 use crate::twin::Twin;
 
@@ -135,11 +135,24 @@ impl<const N: usize> Twin<N> {
     fn solve_lateral_direct(&mut self, delta: &mut [f64; 2]) -> bool {
         let nm = self.nm;
         let b = N - 1;
-        let any_contact = self.work.contact.iter().any(|c| c.normal > 0.0);
+        // The stored factorisation holds this step's constant matrix above `la_fact_from` (the
+        // first row it was factored with contact tangents); only rows from the first row that
+        // differs are refactored.
+        let base_valid = self.work.factored_step == self.steps();
+        let first_contact = self.work.contact[..b]
+            .iter()
+            .position(|c| c.normal > 0.0)
+            .unwrap_or(N);
+        let any_contact = first_contact < N;
+        let first = if base_valid {
+            first_contact.min(self.work.la_fact_from)
+        } else {
+            0
+        };
         if any_contact {
-            self.work.la_dmod = self.sys.la_hat.d;
+            self.work.la_dmod[first..].copy_from_slice(&self.sys.la_hat.d[first..]);
             self.work.la_rhs = self.work.la_r;
-            for i in 0..b {
+            for i in first_contact..b {
                 let c = self.work.contact[i];
                 if c.normal > 0.0 {
                     let n4 = V4::new(c.n[0], c.n[1], 0.0, 0.0);
@@ -148,13 +161,14 @@ impl<const N: usize> Twin<N> {
                         + n4 * (c.tangent * n4.dot(&self.work.la_x[i]));
                 }
             }
-            block_factor(
+            block_factor_from(
                 &self.work.la_dmod,
                 &self.sys.la_hat.o,
                 &mut self.work.la_sinv,
                 &mut self.work.la_w,
+                first,
             );
-            self.work.factored_step = u64::MAX;
+            self.work.la_fact_from = first_contact;
             block_solve(
                 &self.sys.la_hat.o,
                 &self.work.la_sinv,
@@ -163,15 +177,17 @@ impl<const N: usize> Twin<N> {
                 &mut self.work.la_tmp,
             );
         } else {
-            if self.work.factored_step != self.steps() {
-                block_factor(
+            // `first` is `la_fact_from` here (no contact row), or 0 for a new step's matrix.
+            if first < N {
+                block_factor_from(
                     &self.sys.la_hat.d,
                     &self.sys.la_hat.o,
                     &mut self.work.la_sinv,
                     &mut self.work.la_w,
+                    first,
                 );
-                self.work.factored_step = self.steps();
             }
+            self.work.la_fact_from = N;
             block_solve(
                 &self.sys.la_hat.o,
                 &self.work.la_sinv,
@@ -180,6 +196,7 @@ impl<const N: usize> Twin<N> {
                 &mut self.work.la_tmp,
             );
         }
+        self.work.factored_step = self.steps();
         for i in 0..N {
             let dx = self.work.la_tmp[i] - self.work.la_x[i];
             delta[0] = delta[0].max(libm::fabs(dx[0])).max(libm::fabs(dx[1]));

@@ -285,8 +285,22 @@ pub fn block_factor<const N: usize>(
     sinv: &mut [M4; N],
     w: &mut [M4; N],
 ) -> bool {
+    block_factor_from(d, o, sinv, w, 0)
+}
+
+/// [`block_factor`] of rows `first..N` only: rows above `first` must already hold the
+/// factorisation of a matrix that agrees with `d` there (a change of the diagonal blocks from
+/// row `first` down — wall contact in the BHA — costs only those rows). `d` is read from
+/// `first` on.
+pub fn block_factor_from<const N: usize>(
+    d: &[M4; N],
+    o: &[M4; N],
+    sinv: &mut [M4; N],
+    w: &mut [M4; N],
+    first: usize,
+) -> bool {
     let mut ok = true;
-    for i in 0..N {
+    for i in first..N {
         let s = if i == 0 {
             d[0]
         } else {
@@ -432,5 +446,14 @@ mod tests {
         for i in 0..N {
             assert!((a.row_mul(&x, i) - rhs[i]).norm() < 1e-10);
         }
+        // Refactoring from row 3 after a change there equals a fresh factorisation.
+        let mut d2 = a.d;
+        d2[3][(0, 0)] += 5.0;
+        d2[4][(1, 1)] += 2.0;
+        let (mut s2, mut w2) = (sinv, w);
+        assert!(block_factor_from(&d2, &a.o, &mut s2, &mut w2, 3));
+        let (mut s3, mut w3) = ([M4::zeros(); N], [M4::zeros(); N]);
+        assert!(block_factor(&d2, &a.o, &mut s3, &mut w3));
+        assert_eq!((s2, w2[1..].to_vec()), (s3, w3[1..].to_vec()));
     }
 }
