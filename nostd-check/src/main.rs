@@ -38,7 +38,12 @@ pub extern "C" fn main(_argc: i32, _argv: *const *const u8) -> i32 {
     };
     let mut ok = true;
     for k in 1..=2000u32 {
-        let e = twin.step(&SurfaceInput::new(k as f64 * 1e-4, 12.566, 140e3, true));
+        let e = twin.step(&SurfaceInput::new(
+            k as f64 * twin.dt(),
+            12.566,
+            140e3,
+            true,
+        ));
         ok &= e.bit_speed_rad_s.is_finite() && e.hook_load_n > 1.0e6;
     }
     // the config's postcard encoding (into a stack buffer) and hash, also without a heap

@@ -510,7 +510,7 @@ pub struct Sim {
 impl Default for Sim {
     fn default() -> Self {
         Self {
-            dt_s: 1.0e-4,
+            dt_s: 1.0e-3,
             duration_s: 60.0,
             elements: 128,
             max_sweeps: 8,
