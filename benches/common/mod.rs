@@ -19,8 +19,10 @@ pub struct Bench {
 
 impl Bench {
     /// The paper case (embedded default, composite BHA) with `elements` elements, `solver`, the
-    /// tool on or off, stepped for `warmup_s` simulated seconds. Built on a thread with a large
-    /// stack (twins are constructed on the stack before they are boxed).
+    /// tool on or off, stepped for `warmup_s` simulated seconds, each solver at its operating
+    /// point: the direct solver at the default dt (1 ms), the node iteration at 0.1 ms (where it
+    /// converges, README: defaults). Built on a thread with a large stack (twins are
+    /// constructed on the stack before they are boxed).
     pub fn warmed(elements: u32, solver: Solver, tool: bool, warmup_s: f64) -> Self {
         std::thread::Builder::new()
             .stack_size(TWIN_STACK_BYTES)
@@ -28,6 +30,9 @@ impl Bench {
                 let mut cfg = Config::paper(true);
                 cfg.sim.elements = elements;
                 cfg.sim.solver = solver;
+                if solver == Solver::NodeIteration {
+                    cfg.sim.dt_s = 1e-4;
+                }
                 cfg.tool.enabled = tool;
                 let twin = AnyTwin::new(&cfg).expect("paper case is valid");
                 let dt = twin.dt();
