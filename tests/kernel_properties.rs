@@ -427,3 +427,46 @@ fn non_finite_state_recovers() {
         assert!(bit.speed_rad_s.is_finite());
     });
 }
+
+/// A single far-future time stamp (a glitch) is rejected, and once the rig clock has stayed
+/// behind it for `TIME_REANCHOR_STEPS` steps the clock is accepted again: before, the glitch was
+/// held forever and every later input was flagged HELD_TIME | INPUT_REJECTED (found by the input
+/// property test, tests/kernel_input_props.rs).
+#[test]
+fn far_future_time_glitch_is_not_held_forever() {
+    use drilltwin::kernel::twin::TIME_REANCHOR_STEPS;
+    big_stack(|| {
+        let mut cfg = Config::paper(true);
+        cfg.sim.elements = 32;
+        let mut t = twin::<32>(&cfg);
+        let dt = t.dt();
+        run(&mut t, 10, OMEGA, 140e3, true, 10);
+        let clock = |k: u64| 10.0 * dt + k as f64 * dt;
+        // The glitch itself is finite and ahead: accepted (nothing tells it from a feed gap).
+        let e = t.step(&SurfaceInput::new(1e300, OMEGA, 140e3, true));
+        assert!(!e.health.has(Health::HELD_TIME));
+        assert_eq!(e.input_time_s, 1e300);
+        for k in 1..=u64::from(TIME_REANCHOR_STEPS) + 5 {
+            let e = t.step(&SurfaceInput::new(clock(k), OMEGA, 140e3, true));
+            assert!(all_finite(&e));
+            if k < u64::from(TIME_REANCHOR_STEPS) {
+                assert!(
+                    e.health.has(Health::HELD_TIME) && e.health.has(Health::INPUT_REJECTED),
+                    "step {k}: {:#x}",
+                    e.health.0
+                );
+                assert_eq!(e.input_time_s, 1e300, "held time");
+            } else {
+                assert!(!e.health.has(Health::HELD_TIME), "step {k}: still held");
+                assert!(!e.health.has(Health::INPUT_REJECTED));
+                assert_eq!(e.input_time_s, clock(k), "re-anchored on the rig clock");
+            }
+        }
+        // An isolated backwards glitch is still rejected, and the run count restarts after it.
+        let k = u64::from(TIME_REANCHOR_STEPS) + 6;
+        let e = t.step(&SurfaceInput::new(clock(k) - 1.0, OMEGA, 140e3, true));
+        assert!(e.health.has(Health::HELD_TIME) && e.input_time_s == clock(k - 1));
+        let e = t.step(&SurfaceInput::new(clock(k + 1), OMEGA, 140e3, true));
+        assert!(!e.health.has(Health::HELD_TIME) && e.input_time_s == clock(k + 1));
+    });
+}

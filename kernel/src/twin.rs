@@ -222,10 +222,21 @@ pub struct Twin<const N: usize> {
     theta_top: f64,
     omega: f64,
     last_good: SurfaceInput,
+    /// Consecutive steps whose input time was finite but behind the held time (and
+    /// non-decreasing among themselves), and the latest such time: see [`TIME_REANCHOR_STEPS`].
+    time_behind: u32,
+    time_behind_last: f64,
     tool_on_since: Option<f64>,
     severity: Severity,
     estimate: Estimate,
 }
+
+/// After this many consecutive steps whose input time is finite, behind the held time and
+/// non-decreasing among themselves, the input clock is taken as the new time base (accepted,
+/// no longer flagged). Without it a single far-future time stamp (a glitch such as 1e300 s)
+/// would be held forever and every later input flagged `HELD_TIME` (found by the input property
+/// test, tests/kernel_input_props.rs).
+pub const TIME_REANCHOR_STEPS: u32 = 64;
 
 /// Relative floor of the convergence measure (MODEL.md §8.2: absolute floors ≈ 1e-12).
 pub(crate) const INC_FLOOR: f64 = 1e-12;
@@ -286,6 +297,8 @@ impl<const N: usize> Twin<N> {
             theta_top: 0.0,
             omega: 0.0,
             last_good: zero_input,
+            time_behind: 0,
+            time_behind_last: 0.0,
             tool_on_since: None,
             severity: Severity::new(cfg.sim.severity_window_s, cfg.sim.dt_s),
             estimate: Estimate::default(),
@@ -641,9 +654,27 @@ impl<const N: usize> Twin<N> {
         } else {
             h |= Health::HELD_TOOL;
         }
-        if input.time_s.is_finite() && input.time_s >= self.last_good.time_s {
-            g.time_s = input.time_s;
+        let t = input.time_s;
+        if t.is_finite() && t >= self.last_good.time_s {
+            g.time_s = t;
+            self.time_behind = 0;
+        } else if t.is_finite() {
+            // Behind the held time: a glitch, unless it persists (then the held time was one).
+            if self.time_behind == 0 || t >= self.time_behind_last {
+                self.time_behind = self.time_behind.saturating_add(1);
+            } else {
+                self.time_behind = 1;
+            }
+            self.time_behind_last = t;
+            if self.time_behind >= TIME_REANCHOR_STEPS {
+                log::warn!("drilltwin: input clock re-anchored at {t} s");
+                g.time_s = t;
+                self.time_behind = 0;
+            } else {
+                h |= Health::HELD_TIME | Health::INPUT_REJECTED;
+            }
         } else {
+            self.time_behind = 0;
             h |= Health::HELD_TIME | Health::INPUT_REJECTED;
         }
         g.valid = Channels(Channels::ALL);

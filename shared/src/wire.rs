@@ -103,7 +103,9 @@ impl Health {
     pub const NOT_CONVERGED: u32 = 1 << 1;
     /// The state became non-finite; the twin was reset to its defined recovery state.
     pub const STATE_RECOVERED: u32 = 1 << 2;
-    /// Input time was non-finite or went backwards.
+    /// Input time was non-finite or went backwards (the last good time is held). A finite time
+    /// that stays behind the held one for 64 consecutive steps (`TIME_REANCHOR_STEPS` in the
+    /// kernel) becomes the new time base and is accepted again.
     pub const HELD_TIME: u32 = 1 << 3;
     /// Surface speed not used this step (invalid or rejected); last good value held.
     pub const HELD_SPEED: u32 = 1 << 4;
