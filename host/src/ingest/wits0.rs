@@ -501,19 +501,51 @@ impl Wits0Parser {
         }
         if overflow || raw.len() > self.cfg.max_line_len {
             self.stats.lines_oversize += 1;
-            if let Some(open) = &mut self.open {
-                open.lines += 1;
-                open.frame.bad_lines += 1;
-            }
             self.report(Wits0Error::OversizeLine {
                 line: line_no,
                 max: self.cfg.max_line_len,
             });
+            // It is still a line of the open frame: it counts against the frame's line limit
+            // (an over-long line used to escape it, so a frame of them was emitted whole).
+            if self.count_frame_line(line_no)
+                && let Some(open) = &mut self.open
+            {
+                open.frame.bad_lines += 1;
+            }
         } else {
             self.process_line(raw.trim_ascii(), line_no, out);
         }
         raw.clear();
         self.line = raw;
+    }
+
+    /// Count one more line of the open frame (if any, and not already over the limit). Returns
+    /// false if there is no such frame or this line takes it over [`Wits0Config::max_frame_lines`]
+    /// (then the frame is marked oversize, discarded and reported; the line is not counted in
+    /// any bucket here).
+    fn count_frame_line(&mut self, line_no: u64) -> bool {
+        let max = self.cfg.max_frame_lines;
+        let Some(open) = &mut self.open else {
+            return false;
+        };
+        if open.oversize {
+            return false;
+        }
+        open.lines += 1;
+        if open.lines <= max {
+            return true;
+        }
+        open.oversize = true;
+        let start = open.start_line;
+        let f = open.frame;
+        self.discard(&f);
+        self.stats.frames_oversize += 1;
+        self.report(Wits0Error::OversizeFrame {
+            line: line_no,
+            start,
+            max,
+        });
+        false
     }
 
     fn process_line(&mut self, text: &[u8], line_no: u64, out: &mut Vec<Frame>) {
@@ -585,8 +617,7 @@ impl Wits0Parser {
             self.stats.lines_header += 1;
             return;
         }
-        let max_frame_lines = self.cfg.max_frame_lines;
-        let Some(open) = &mut self.open else {
+        if self.open.is_none() {
             self.stats.lines_outside_frame += 1;
             let text = clip(&String::from_utf8_lossy(text), QUOTE_MAX);
             self.report(Wits0Error::OutsideFrame {
@@ -594,26 +625,15 @@ impl Wits0Parser {
                 text,
             });
             return;
+        }
+        // A line of an oversize frame, or the one that takes it over the limit: discarded.
+        if !self.count_frame_line(line_no) {
+            self.stats.lines_discarded += 1;
+            return;
+        }
+        let Some(open) = &mut self.open else {
+            return;
         };
-        if open.oversize {
-            self.stats.lines_discarded += 1;
-            return;
-        }
-        open.lines += 1;
-        if open.lines > max_frame_lines {
-            open.oversize = true;
-            let start = open.start_line;
-            let f = open.frame;
-            self.discard(&f);
-            self.stats.frames_oversize += 1;
-            self.stats.lines_discarded += 1;
-            self.report(Wits0Error::OversizeFrame {
-                line: line_no,
-                start,
-                max: max_frame_lines,
-            });
-            return;
-        }
         let code = match text.get(..4) {
             Some(d) if d.iter().all(u8::is_ascii_digit) => d
                 .iter()
@@ -1090,6 +1110,36 @@ mod tests {
         }
         assert!(out.is_empty());
         assert_eq!(p.stats().lines_discarded, 10_000);
+    }
+
+    /// Fuzz regression (wits0 target): over-long lines count against the frame's line limit.
+    /// They used to be counted as bad lines without the limit check, so a frame made of them
+    /// (here 2 good lines + 2 over-long ones with a limit of 3) was emitted instead of discarded.
+    #[test]
+    fn oversize_lines_count_against_the_frame_limit() {
+        let cfg = Wits0Config {
+            max_line_len: 8,
+            max_frame_lines: 3,
+            ..Wits0Config::default()
+        };
+        let input = b"&&\n0120 1\n0120 2222222\n0120 3\n0120 4444444\n!!\n&&\n0120 60\n!!\n";
+        let (frames, p) = parse_all(cfg, input);
+        assert_eq!(frames.len(), 1, "{:?}", p.diagnostics().collect::<Vec<_>>());
+        assert!(close(value(&frames[0], Channel::SurfaceSpeed), 2.0 * PI));
+        let s = p.stats();
+        assert_eq!(s.frames_oversize, 1);
+        assert_eq!(s.lines_oversize, 2);
+        // The two good lines of the discarded frame.
+        assert_eq!(s.lines_discarded, 2);
+        assert_eq!(s.lines_accounted(), s.lines);
+        assert_eq!(
+            p.diagnostics().map(|e| e.to_string()).collect::<Vec<_>>(),
+            vec![
+                "line 3: longer than 8 bytes",
+                "line 5: longer than 8 bytes",
+                "line 5: frame opened at line 1 exceeds 3 lines (discarded)",
+            ]
+        );
     }
 
     #[test]
