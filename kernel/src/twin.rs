@@ -238,6 +238,11 @@ pub struct Twin<const N: usize> {
 /// test, tests/kernel_input_props.rs).
 pub const TIME_REANCHOR_STEPS: u32 = 64;
 
+/// A state value (SI: m, rad, m/s, rad/s, m/s², rad/s²) beyond this magnitude means the step
+/// diverged: it is reset like a non-finite state (`STATE_RECOVERED`). Far above anything
+/// physical (a 1e15 N/m^1.5 contact impact gives ≈ 1e9 m/s²), far below overflow.
+pub const DIVERGED_ABS: f64 = 1.0e12;
+
 /// Relative floor of the convergence measure (MODEL.md §8.2: absolute floors ≈ 1e-12).
 pub(crate) const INC_FLOOR: f64 = 1e-12;
 
@@ -561,6 +566,13 @@ impl<const N: usize> Twin<N> {
             Solver::NodeIteration => self.solve_node_iteration(),
             Solver::Direct => self.solve_direct(),
         };
+        // A non-finite convergence measure is as unconverged as it gets (and must not reach
+        // the estimate).
+        let residual = if residual.is_finite() {
+            residual
+        } else {
+            f64::MAX
+        };
         if residual > self.tolerance {
             health.0 |= Health::NOT_CONVERGED;
         }
@@ -583,19 +595,32 @@ impl<const N: usize> Twin<N> {
         }
         self.stuck = self.work.bit_stuck;
 
-        // Estimate (with recovery from a non-finite state).
-        if !self.state_finite() {
-            health.0 |= Health::STATE_RECOVERED;
-            log::warn!(
-                "drilltwin: non-finite state at t = {} s; reset to steady state",
-                self.time
-            );
-            self.set_static_state(omega_new, w0);
-            self.severity.reset();
-            self.refresh_lateral();
+        // Estimate (with recovery from a non-finite or diverged state, and from an estimate
+        // that would carry a non-finite number: derived values such as the contact force or
+        // the reactions can overflow while the state itself is still finite).
+        if !self.state_sane() {
+            self.recover(omega_new, w0, &mut health);
         }
-        self.estimate = self.make_estimate(good.time_s, sweeps, residual, health);
+        let est = self.make_estimate(good.time_s, sweeps, residual, health);
+        self.estimate = if estimate_finite(&est) {
+            est
+        } else {
+            self.recover(omega_new, w0, &mut health);
+            self.make_estimate(good.time_s, sweeps, residual, health)
+        };
         self.estimate
+    }
+
+    /// Reset to the defined recovery state (static equilibrium at the held set-points).
+    fn recover(&mut self, omega: f64, w0: f64, health: &mut Health) {
+        health.0 |= Health::STATE_RECOVERED;
+        log::warn!(
+            "drilltwin: non-finite or diverged state at t = {} s; reset to steady state",
+            self.time
+        );
+        self.set_static_state(omega, w0);
+        self.severity.reset();
+        self.refresh_lateral();
     }
 
     /// Validate the input field by field against the model's limits; update the held values.
@@ -780,20 +805,35 @@ impl<const N: usize> Twin<N> {
         }
     }
 
-    /// All state finite? Accumulates `x·0`, which is 0 for every finite x and NaN for ±inf or
-    /// NaN, so one branch-free pass decides (no overflow as a plain sum could).
-    fn state_finite(&self) -> bool {
+    /// All state finite and below [`DIVERGED_ABS`]? Accumulates `x·0`, which is 0 for every
+    /// finite x and NaN for ±inf or NaN, and the largest magnitude, so one branch-free pass
+    /// decides (no overflow as a plain sum could). A finite but diverged state (found by the
+    /// numerical-fault test: speeds of 1e162 rad/s after a contact overflow) is caught by the
+    /// magnitude before it overflows an output.
+    fn state_sane(&self) -> bool {
         let mut acc = self.work.bit_force * 0.0 + self.work.bit_torque * 0.0;
+        let mut big = 0.0f64;
         for i in 0..N {
             acc += (self.ax.x[i] + self.ax.v[i] + self.ax.a[i]) * 0.0;
             acc += (self.to.x[i] + self.to.v[i] + self.to.a[i]) * 0.0;
+            big = big
+                .max(libm::fabs(self.ax.x[i]))
+                .max(libm::fabs(self.ax.v[i]))
+                .max(libm::fabs(self.ax.a[i]))
+                .max(libm::fabs(self.to.x[i]))
+                .max(libm::fabs(self.to.v[i]))
+                .max(libm::fabs(self.to.a[i]));
         }
         if self.lateral_live {
             for i in 0..N {
                 acc += (self.la.x[i].sum() + self.la.v[i].sum() + self.la.a[i].sum()) * 0.0;
+                big = big
+                    .max(self.la.x[i].amax())
+                    .max(self.la.v[i].amax())
+                    .max(self.la.a[i].amax());
             }
         }
-        acc == 0.0
+        acc == 0.0 && big <= DIVERGED_ABS
     }
 
     // ---------------------------------------------------------------------------------------
@@ -1048,6 +1088,32 @@ impl<const N: usize> Twin<N> {
             self.refresh_lateral();
         }
     }
+}
+
+/// Every `f64` of an estimate finite?
+fn estimate_finite(e: &Estimate) -> bool {
+    let acc = [
+        e.time_s,
+        e.input_time_s,
+        e.surface_speed_rad_s,
+        e.hwdp_top_speed_rad_s,
+        e.bha_top_speed_rad_s,
+        e.bit_speed_rad_s,
+        e.bit_angular_accel_rad_s2,
+        e.bit_twist_rad,
+        e.bit_torque_nm,
+        e.bit_force_n,
+        e.bit_axial_velocity_m_s,
+        e.surface_torque_nm,
+        e.hook_load_n,
+        e.max_contact_force_n,
+        e.max_contact_depth_m,
+        e.severity,
+        e.residual,
+    ]
+    .iter()
+    .fold(0.0, |acc, x| acc + x * 0.0);
+    acc == 0.0
 }
 
 /// Wrap an angle into [0, 2π) (the top angle only feeds periodic terms).
