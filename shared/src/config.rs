@@ -564,6 +564,10 @@ pub enum ConfigError {
         key: Key,
         /// The value.
         value: f64,
+        /// Smallest allowed value.
+        min: f64,
+        /// Largest allowed value.
+        max: f64,
     },
     /// A number is outside its allowed range `[min, max]`.
     OutOfRange {
@@ -676,8 +680,16 @@ impl core::fmt::Display for Key {
 impl core::fmt::Display for ConfigError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match *self {
-            ConfigError::NonFinite { key, value } => {
-                write!(f, "{key} = {value} is not a finite number")
+            ConfigError::NonFinite {
+                key,
+                value,
+                min,
+                max,
+            } => {
+                write!(
+                    f,
+                    "{key} = {value} is not a finite number (allowed {min} ..= {max})"
+                )
             }
             ConfigError::OutOfRange {
                 key,
@@ -748,7 +760,12 @@ impl core::fmt::Display for ConfigError {
 
 fn check(key: Key, value: f64, min: f64, max: f64) -> Result<(), ConfigError> {
     if !value.is_finite() {
-        return Err(ConfigError::NonFinite { key, value });
+        return Err(ConfigError::NonFinite {
+            key,
+            value,
+            min,
+            max,
+        });
     }
     if value < min || value > max {
         return Err(ConfigError::OutOfRange {
@@ -808,7 +825,15 @@ impl Config {
             1000.0,
         )?;
         check(k("material.poisson_ratio"), m.poisson_ratio, 0.0, 0.499)?;
-        check(k("material.density_kg_m3"), m.density_kg_m3, 100.0, 30000.0)?;
+        // The string must not be lighter than the mud (buoyed weight ≥ 0): a lighter one is a
+        // unit mistake, and it used to be accepted (a string that floats, in compression).
+        let mud_kg_m3 = self.well.mud_density_g_cm3 * crate::units::G_CM3;
+        check(
+            k("material.density_kg_m3"),
+            m.density_kg_m3,
+            mud_kg_m3.max(100.0),
+            30000.0,
+        )?;
         check(
             k("string.bha_refinement"),
             self.string.bha_refinement,
