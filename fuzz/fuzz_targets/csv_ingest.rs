@@ -1,0 +1,65 @@
+//! CSV ingest: arbitrary bytes as a CSV file (first byte: strict / delimiter / an optional
+//! column-mapping TOML before a NUL byte). Asserted: no panic; the row accounting adds up;
+//! sample sequence numbers count from 0; every time stamp and every valid channel value is
+//! finite; heap use stays proportional to the input.
+#![no_main]
+
+use drilltwin_fuzz::{Bytes, HeapProbe, TrackingAlloc};
+use drilltwin_host::ingest::Channel;
+use drilltwin_host::ingest::csv::{CsvMapping, CsvOptions, CsvSurfaceReader};
+use libfuzzer_sys::fuzz_target;
+
+#[global_allocator]
+static A: TrackingAlloc = TrackingAlloc;
+
+fuzz_target!(|data: &[u8]| {
+    let mut b = Bytes::new(data);
+    let mode = b.u8();
+    let mut rest = b.rest();
+    let mut opts = CsvOptions {
+        strict: mode & 1 == 1,
+        delimiter: if mode & 2 == 2 { b';' } else { b',' },
+        ..CsvOptions::default()
+    };
+    if mode & 4 == 4
+        && let Some(i) = rest.iter().position(|&c| c == 0)
+    {
+        let (m, csv) = rest.split_at(i);
+        rest = &csv[1..];
+        match std::str::from_utf8(m).map(CsvMapping::from_toml_str) {
+            Ok(Ok(mapping)) => opts.mapping = Some(mapping),
+            Ok(Err(_)) | Err(_) => return,
+        }
+    }
+    let probe = HeapProbe::start();
+    let Ok(mut rdr) = CsvSurfaceReader::new(rest, opts) else {
+        return;
+    };
+    let mut n = 0u64;
+    while let Some(item) = rdr.next() {
+        let Ok(s) = item else { continue };
+        assert_eq!(s.seq, n);
+        n += 1;
+        assert!(s.source_time_s.is_finite());
+        for ch in Channel::ALL {
+            if let Some(v) = ch.get(&s) {
+                assert!(v.is_finite(), "{ch} = {v}");
+            }
+        }
+    }
+    let st = *rdr.stats();
+    assert_eq!(
+        st.rows,
+        st.rows_ok + st.rows_bad + st.rows_skipped,
+        "{st:?}"
+    );
+    if mode & 1 == 0 {
+        assert_eq!(n, st.rows_ok + st.rows_bad, "{st:?}");
+    }
+    let heap = probe.finish();
+    assert!(
+        heap.peak_above_start <= 256 * 1024 + 64 * rest.len(),
+        "heap {heap:?} for {} bytes",
+        rest.len()
+    );
+});
