@@ -102,6 +102,11 @@ fn run_restarts_a_killed_kernel_child_and_the_host_reconnects() {
     assert_eq!(num_after(&acc, "sent "), 3001);
     assert_eq!(num_after(&acc, "unacknowledged "), 0);
     assert_eq!(num_after(&acc, "lost "), 0);
+    // The kernel is restarted at once (no wait for the host's peer timeout), and nothing its
+    // predecessor consumed is counted as dropped by the new one.
+    assert_eq!(num_after(&acc, "| dropped "), 0, "{acc}");
+    assert_eq!(num_after(&acc, "consumed "), 3001, "{acc}");
+    assert_eq!(num_after(&acc, "unaccounted "), 0, "{acc}");
 }
 
 unsafe extern "C" {

@@ -7,7 +7,7 @@
 //! | service | pattern | direction | payload | notes |
 //! |---|---|---|---|---|
 //! | [`SVC_SAMPLES`] | pub/sub | host → runner | [`SurfaceSample`] | buffer [`SAMPLE_BUFFER`], back-pressured by the host |
-//! | [`SVC_CONFIG`] | pub/sub | host → runner | [`ConfigMsg`] | history 1: a late runner still gets it |
+//! | [`SVC_CONFIG`] | pub/sub | host → runner | [`ConfigMsg`] | history 1: a late runner still gets it (possibly stale: a new session counts from the host's next heartbeat, see [`crate::runner`]) |
 //! | [`SVC_HOST_HEARTBEAT`] | pub/sub | host → runner | [`Heartbeat`] | liveness + host state |
 //! | [`SVC_ESTIMATES`] | pub/sub | runner → host | [`EstimateMsg`] | buffer [`ESTIMATE_BUFFER`], seq-checked by the host |
 //! | [`SVC_KERNEL_HEARTBEAT`] | pub/sub | runner → host | [`Heartbeat`] | liveness + input acknowledgement |

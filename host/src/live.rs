@@ -22,8 +22,25 @@
 //! estimates are still never silent: the host counts gaps in [`EstimateMsg::seq`]
 //! ([`HostReport::estimates_lost`], [`HostEvent::EstimateGap`]).
 //!
-//! The first sample seq a runner should expect travels in [`ConfigMsg::first_seq`], so drops
-//! are counted from the start of the session (or of a takeover after a runner restart).
+//! # Where counting starts, and takeovers
+//! Every host heartbeat carries `resend_from`, the first sample seq the host would (re)send to a
+//! runner taking its session over. A runner starts counting a new session (drops included) from
+//! the first host heartbeat it receives for it, and announces `RUNNING` only then (see
+//! [`crate::runner`]): [`ConfigMsg::first_seq`] alone would be stale for a runner restarted
+//! within the peer timeout, since the configuration service hands late subscribers the host's
+//! last message. A `RUNNING` heartbeat for our session from another runner instance (or a new
+//! incarnation of the session in the same runner, [`Heartbeat::epoch`]) is a takeover: the
+//! previous runner is reported lost at once, without waiting for the peer timeout.
+//!
+//! # Accounting across runners
+//! The unacknowledged samples are kept (and resent) until a runner *heartbeat* acknowledges them
+//! (an estimate's `input_seq` only moves the credit: its sample may still be half-stepped). Each
+//! runner incarnation reports exact counters for the seq range it covered, so at any time
+//! `published == consumed + rejected + dropped + not_resent - recounted + unacknowledged`
+//! ([`HostReport::unaccounted`] is the difference, 0 unless there is a bug), where `not_resent`
+//! counts seqs between two incarnations that no runner saw (only possible with
+//! [`FlowControl::Overwrite`], whose resend ring is bounded) and `recounted` seqs two
+//! incarnations both counted.
 //!
 //! # Liveness
 //! The runner is considered gone after `peer_timeout` (500 ms) without a heartbeat, or at once
@@ -36,7 +53,9 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use drilltwin_shared::config::{CONFIG_BLOB_MAX, fnv1a64};
-use drilltwin_shared::wire::{ConfigMsg, EstimateMsg, Heartbeat, SurfaceSample, peer_state, role};
+use drilltwin_shared::wire::{
+    ConfigMsg, EstimateMsg, Heartbeat, SurfaceSample, interp_code, peer_state, role,
+};
 use thiserror::Error;
 
 use crate::ipc::{
@@ -113,6 +132,36 @@ impl HostOptions {
     }
 }
 
+/// The runner options that shape the estimates, as a runner reports them in its heartbeat.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RunnerInfo {
+    /// Between-sample input.
+    pub interpolation: Option<Interpolation>,
+    /// Publish interval of the session, steps.
+    pub publish_every: u32,
+    /// Gap that re-anchors the grid, s, as `f64::to_bits`.
+    pub max_gap_s_bits: u64,
+}
+
+impl RunnerInfo {
+    /// From a runner heartbeat.
+    pub fn from_heartbeat(hb: &Heartbeat) -> Self {
+        Self {
+            interpolation: match hb.interp {
+                interp_code::HOLD => Some(Interpolation::Hold),
+                interp_code::LINEAR => Some(Interpolation::Linear),
+                _ => None,
+            },
+            publish_every: hb.publish_every,
+            max_gap_s_bits: hb.max_gap_s_bits,
+        }
+    }
+    /// The gap that re-anchors the grid, s.
+    pub fn max_gap_s(&self) -> f64 {
+        f64::from_bits(self.max_gap_s_bits)
+    }
+}
+
 /// Something the host noticed, passed to [`HostHandler::on_event`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum HostEvent {
@@ -120,6 +169,8 @@ pub enum HostEvent {
     Connected {
         /// Runner instance id.
         kernel_instance: u64,
+        /// Its options.
+        runner: RunnerInfo,
     },
     /// The runner's heartbeat went silent (killed, hung) or it stopped serving this session.
     KernelLost {
@@ -134,6 +185,8 @@ pub enum HostEvent {
         kernel_instance: u64,
         /// Samples resent.
         resent: u64,
+        /// Its options.
+        runner: RunnerInfo,
     },
     /// Estimates were lost (gap in their seq).
     EstimateGap {
@@ -195,7 +248,8 @@ pub enum LiveError {
     Ipc(#[from] IpcError),
 }
 
-/// What [`run_host`] did. `published == kernel_ack` and `estimates_lost == 0` on a clean run.
+/// What [`run_host`] did. `published == acknowledged`, `unaccounted() == 0` and
+/// `estimates_lost == 0` on a clean run.
 #[derive(Debug, Clone, Default)]
 pub struct HostReport {
     /// This host's session id.
@@ -206,12 +260,27 @@ pub struct HostReport {
     pub published: u64,
     /// Samples sent again after a reconnect.
     pub resent: u64,
-    /// The runner's final acknowledgement: every seq below it was consumed or counted dropped.
+    /// The highest acknowledgement (runner heartbeat or estimate `input_seq + 1`).
     pub kernel_ack: u64,
-    /// The runner's last reported counters for this session (consumed, dropped).
+    /// The last runner heartbeat's acknowledgement: every seq below it was consumed, rejected
+    /// or counted dropped by some runner.
+    pub acknowledged: u64,
+    /// Samples consumed (accepted and stepped), summed over every runner incarnation that served
+    /// the session (each counted once, see the module docs).
     pub kernel_consumed: u64,
-    /// See `kernel_consumed`.
+    /// Samples the runners rejected for a non-finite time stamp.
+    pub kernel_rejected_nonfinite_time: u64,
+    /// Samples the runners rejected for a time stamp behind the previous one.
+    pub kernel_rejected_backwards_time: u64,
+    /// Samples the runners counted missing (seq gaps: overwritten in their input buffer).
     pub kernel_dropped: u64,
+    /// Seqs between two runner incarnations that neither covered (not resent after a reconnect:
+    /// only with [`FlowControl::Overwrite`]).
+    pub not_resent: u64,
+    /// Seqs two runner incarnations both counted.
+    pub recounted: u64,
+    /// The options of the runner that served the session last.
+    pub runner: Option<RunnerInfo>,
     /// Estimates received.
     pub estimates: u64,
     /// Estimates lost (gaps in seq).
@@ -234,6 +303,56 @@ pub struct HostReport {
     pub stopped: bool,
 }
 
+impl HostReport {
+    /// Samples the runners rejected (both reasons).
+    pub fn kernel_rejected(&self) -> u64 {
+        self.kernel_rejected_nonfinite_time + self.kernel_rejected_backwards_time
+    }
+    /// Published samples no runner acknowledged (in flight when the host stopped).
+    pub fn unacknowledged(&self) -> u64 {
+        self.published.saturating_sub(self.acknowledged)
+    }
+    /// `published - (consumed + rejected + dropped + not_resent - recounted + unacknowledged)`:
+    /// 0 when every sample is accounted for.
+    pub fn unaccounted(&self) -> i128 {
+        let covered = i128::from(self.kernel_consumed)
+            + i128::from(self.kernel_rejected())
+            + i128::from(self.kernel_dropped)
+            + i128::from(self.not_resent)
+            - i128::from(self.recounted)
+            + i128::from(self.unacknowledged());
+        i128::from(self.published) - covered
+    }
+}
+
+/// Per-incarnation counters of a runner.
+#[derive(Debug, Clone, Copy, Default)]
+struct Counts {
+    consumed: u64,
+    dropped: u64,
+    rejected_nonfinite_time: u64,
+    rejected_backwards_time: u64,
+}
+
+impl Counts {
+    fn of(hb: &Heartbeat) -> Self {
+        Self {
+            consumed: hb.consumed,
+            dropped: hb.dropped,
+            rejected_nonfinite_time: hb.rejected_nonfinite_time,
+            rejected_backwards_time: hb.rejected_backwards_time,
+        }
+    }
+    fn plus(self, o: Self) -> Self {
+        Self {
+            consumed: self.consumed + o.consumed,
+            dropped: self.dropped + o.dropped,
+            rejected_nonfinite_time: self.rejected_nonfinite_time + o.rejected_nonfinite_time,
+            rejected_backwards_time: self.rejected_backwards_time + o.rejected_backwards_time,
+        }
+    }
+}
+
 struct Host<'a, H: HostHandler> {
     opts: &'a HostOptions,
     ports: HostPorts,
@@ -250,6 +369,13 @@ struct Host<'a, H: HostHandler> {
     // link
     connected: bool,
     kernel_instance: Option<u64>,
+    /// (instance, epoch) of the runner incarnation serving (or last served) the session.
+    kernel_key: Option<(u64, u64)>,
+    /// Counters of earlier incarnations, and of the current one.
+    folded: Counts,
+    current: Counts,
+    /// The highest heartbeat acknowledgement: the ring keeps every seq from here on.
+    ring_ack: u64,
     last_seen: Instant,
     unserved_since: Instant,
     kernel_estimates: u64,
@@ -266,7 +392,18 @@ struct Host<'a, H: HostHandler> {
 }
 
 impl<H: HostHandler> Host<'_, H> {
+    /// The first seq a runner taking the session over will be sent.
+    fn resend_from(&self) -> u64 {
+        self.ring
+            .iter()
+            .map(|s| s.seq)
+            .find(|&q| q >= self.ring_ack)
+            .unwrap_or(self.next_seq)
+            .max(self.ring_ack.min(self.next_seq))
+    }
+
     fn heartbeat(&mut self, state: u32) -> Result<(), IpcError> {
+        let resend_from = self.resend_from();
         self.ports.hb.send(Heartbeat {
             seq: self.hb_seq,
             t_ns: self.clock.ns(),
@@ -278,8 +415,10 @@ impl<H: HostHandler> Host<'_, H> {
             dropped: self.rep.estimates_lost,
             steps: 0,
             estimates: self.rep.estimates,
+            resend_from,
             state,
             role: role::HOST,
+            ..Heartbeat::default()
         })?;
         self.hb_seq += 1;
         self.hb_est_ack = self.expected_est;
@@ -287,8 +426,7 @@ impl<H: HostHandler> Host<'_, H> {
         if !self.connected {
             // Until a runner serves us: keep offering the configuration (history keeps the
             // newest copy for a runner that subscribes later).
-            let front = self.ring.front().map_or(self.next_seq, |s| s.seq);
-            self.config.first_seq = front.max(self.ack).min(self.next_seq);
+            self.config.first_seq = resend_from;
             self.ports.config.send(self.config)?;
         }
         self.ports.wake.notify();
@@ -311,61 +449,93 @@ impl<H: HostHandler> Host<'_, H> {
         }
     }
 
+    /// A runner incarnation we have not seen serves the session: fold the previous one's
+    /// counters and check that the seq ranges they covered join up.
+    fn new_incarnation(&mut self, hb: &Heartbeat) {
+        self.folded = self.folded.plus(self.current);
+        self.current = Counts::default();
+        let prev_end = self.kernel_hb_ack;
+        let start = hb.resend_from;
+        if start > prev_end {
+            self.rep.not_resent += start - prev_end;
+        } else {
+            self.rep.recounted += prev_end - start;
+        }
+        self.kernel_hb_ack = start;
+        self.kernel_key = Some((hb.instance, hb.epoch));
+        self.kernel_instance = Some(hb.instance);
+        // Its estimate seq starts again at 0.
+        self.expected_est = 0;
+        self.kernel_estimates = 0;
+    }
+
     fn on_kernel_hb(&mut self, hb: &Heartbeat) -> Result<(), LiveError> {
+        let current = Some(hb.instance) == self.kernel_instance;
+        if hb.state == peer_state::STOPPING && current {
+            // Its goodbye carries no session (it ended them all first).
+            self.lose(HostEvent::KernelStopped);
+            return Ok(());
+        }
         if hb.session != self.session {
-            if self.connected && Some(hb.instance) == self.kernel_instance {
+            if self.connected && current {
                 // Our runner dropped the session (it timed us out, or serves another host).
                 let silent_for = self.last_seen.elapsed();
                 self.lose(HostEvent::KernelLost { silent_for });
             }
             return Ok(());
         }
+        let key = (hb.instance, hb.epoch);
         match hb.state {
             peer_state::RUNNING => {
+                if self.connected && self.kernel_key != Some(key) {
+                    // Another runner (or a new incarnation of the session) serves us: the one
+                    // we streamed to is gone, e.g. restarted within the peer timeout.
+                    let silent_for = self.last_seen.elapsed();
+                    self.lose(HostEvent::KernelLost { silent_for });
+                }
+                if self.kernel_key != Some(key) {
+                    self.new_incarnation(hb);
+                }
                 self.last_seen = Instant::now();
+                let runner = RunnerInfo::from_heartbeat(hb);
                 if !self.connected {
                     self.connected = true;
-                    let first = self.kernel_instance.is_none();
-                    if self.kernel_instance != Some(hb.instance) || hb.estimates < self.expected_est
-                    {
-                        // A new runner (or a new incarnation of the session): its estimate
-                        // seq starts again at 0.
-                        self.expected_est = hb.estimates.min(self.expected_est);
-                        if self.kernel_instance != Some(hb.instance) {
-                            self.expected_est = 0;
-                        }
-                    }
-                    self.kernel_instance = Some(hb.instance);
-                    if first {
+                    if self.rep.runner.is_none() {
                         self.handler.on_event(&HostEvent::Connected {
                             kernel_instance: hb.instance,
+                            runner,
                         });
                     } else {
                         self.rep.reconnects += 1;
                         // Resend everything unacknowledged; the runner ignores duplicates.
                         self.resend_idx = 0;
-                        let resent = self.ring.len() as u64;
+                        let resent = self.ring.iter().filter(|s| s.seq >= self.ring_ack).count();
                         self.handler.on_event(&HostEvent::Reconnected {
                             kernel_instance: hb.instance,
-                            resent,
+                            resent: resent as u64,
+                            runner,
                         });
                     }
                 }
-                if Some(hb.instance) == self.kernel_instance {
-                    self.ack = self.ack.max(hb.ack_next_seq);
-                    self.kernel_hb_ack = hb.ack_next_seq;
-                    self.rep.kernel_consumed = hb.consumed;
-                    self.rep.kernel_dropped = hb.dropped;
-                    self.kernel_estimates = hb.estimates;
+                self.rep.runner = Some(runner);
+                self.ack = self.ack.max(hb.ack_next_seq);
+                self.ring_ack = self.ring_ack.max(hb.ack_next_seq);
+                self.kernel_hb_ack = hb.ack_next_seq;
+                self.current = Counts::of(hb);
+                self.kernel_estimates = hb.estimates;
+            }
+            peer_state::WAITING => {
+                // A runner set up our session and waits for a heartbeat to synchronise on.
+                if self.connected && current && self.kernel_key != Some(key) {
+                    let silent_for = self.last_seen.elapsed();
+                    self.lose(HostEvent::KernelLost { silent_for });
                 }
+                self.next_hb = Instant::now();
             }
             peer_state::CONFIG_REJECTED => {
                 return Err(LiveError::ConfigRejected {
                     hash: hb.config_hash,
                 });
-            }
-            peer_state::STOPPING if Some(hb.instance) == self.kernel_instance => {
-                self.lose(HostEvent::KernelStopped);
             }
             _ => {}
         }
@@ -403,7 +573,7 @@ impl<H: HostHandler> Host<'_, H> {
         due: &mut Option<Instant>,
     ) -> Result<bool, IpcError> {
         *due = None;
-        while self.ring.front().is_some_and(|s| s.seq < self.ack) {
+        while self.ring.front().is_some_and(|s| s.seq < self.ring_ack) {
             self.ring.pop_front();
             self.resend_idx = self.resend_idx.saturating_sub(1);
         }
@@ -549,6 +719,10 @@ pub fn run_host_source<H: HostHandler>(
         },
         connected: false,
         kernel_instance: None,
+        kernel_key: None,
+        folded: Counts::default(),
+        current: Counts::default(),
+        ring_ack: 0,
         last_seen: now,
         unserved_since: now,
         kernel_estimates: 0,
@@ -620,6 +794,12 @@ pub fn run_host_source<H: HostHandler>(
         }
     }
     h.rep.kernel_ack = h.ack;
+    h.rep.acknowledged = h.kernel_hb_ack;
+    let total = h.folded.plus(h.current);
+    h.rep.kernel_consumed = total.consumed;
+    h.rep.kernel_dropped = total.dropped;
+    h.rep.kernel_rejected_nonfinite_time = total.rejected_nonfinite_time;
+    h.rep.kernel_rejected_backwards_time = total.rejected_backwards_time;
     #[cfg(test)]
     if opts.silent_stop {
         return Ok(h.rep);
@@ -1150,6 +1330,64 @@ mod tests {
         assert!(s2.first_input_seq.unwrap() <= s1.last_input_seq.unwrap() + 1);
         assert_eq!(s2.last_input_seq, Some(n as u64 - 1));
         assert_eq!(s2.dropped, 0);
+    }
+
+    #[test]
+    fn kernel_restarted_at_once_counts_nothing_as_dropped() {
+        // The restart race: a runner started within the peer timeout reads the host's last
+        // configuration message (the service keeps it) with a stale first_seq. It must count
+        // from the host's heartbeat instead, and the host must take the new runner over at once.
+        let inst = "t_live_fastrst";
+        let n = 3000;
+        let mut ko = KernelOptions::new(inst);
+        ko.silent_stop = true;
+        let k1 = Kernel::spawn(ko, Duration::from_micros(100));
+        let ev = Arc::new(Mutex::new(Events::default()));
+        let mut rec = Recorder {
+            ev: ev.clone(),
+            stop_kernel_at: 500,
+            kernel_stop: k1.stop.clone(),
+            stopped_at: Arc::new(Mutex::new(None)),
+        };
+        let host = std::thread::spawn(move || {
+            let opts = HostOptions::new(inst, blob()).flow(FlowControl::Credit { window: 8 });
+            let stop = AtomicBool::new(false);
+            run_host_with(&opts, feed(n, DT).into_iter(), &mut rec, &stop)
+        });
+        let r1 = k1.handle.join().unwrap().unwrap();
+        // No pause: the new runner is up long before the host's 500 ms peer timeout.
+        let k2 = Kernel::spawn(KernelOptions::new(inst), Duration::ZERO);
+        let h = host.join().unwrap().unwrap();
+        let r2 = k2.stop();
+        let (s1, s2) = (only_session(&r1), only_session(&r2));
+        eprintln!("fast restart: {s1:?}\n{s2:?}\n{h:?}");
+        assert_eq!((s1.dropped, s2.dropped, s2.rejected), (0, 0, 0));
+        assert_eq!((h.kernel_losses, h.reconnects), (1, 1));
+        assert_eq!((h.published, h.acknowledged), (n as u64, n as u64));
+        assert_eq!((h.kernel_dropped, h.not_resent, h.recounted), (0, 0, 0));
+        assert_eq!(h.unaccounted(), 0);
+        // Every sample accounted for: runner 1 covered 0.., runner 2 took over where the host
+        // last saw runner 1's acknowledgement (at or before where runner 1 really got to) and
+        // covered everything up to n, without a gap.
+        assert_eq!(s1.start_seq, 0);
+        assert!(
+            s2.start_seq <= s1.consumed,
+            "{} > {}",
+            s2.start_seq,
+            s1.consumed
+        );
+        assert_eq!(s2.start_seq + s2.consumed, n as u64);
+        assert_eq!(h.kernel_consumed, n as u64);
+        assert_eq!(s2.first_input_seq, Some(s2.start_seq));
+        assert_eq!(s2.last_input_seq, Some(n as u64 - 1));
+        assert_eq!(h.estimates_lost, 0);
+        // The takeover was noticed without waiting for the peer timeout.
+        let ev = ev.lock().unwrap();
+        assert!(
+            ev.list
+                .iter()
+                .any(|(_, e)| matches!(e, HostEvent::Reconnected { .. }))
+        );
     }
 
     /// Not a test by itself: the kernel process that the kill -9 tests start (this test binary

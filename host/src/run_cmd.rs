@@ -43,9 +43,6 @@ pub struct RunCmd {
     pub wait_arg: &'static str,
 }
 
-/// How long the supervisor waits after a kernel death before starting a new one.
-pub const RESTART_DELAY: Duration = Duration::from_millis(600);
-
 /// A kernel child process, restarted when it dies, terminated on drop.
 pub struct KernelSupervisor {
     stop: Arc<AtomicBool>,
@@ -87,8 +84,12 @@ pub fn terminate(child: &mut Child, grace: Duration) {
 }
 
 impl KernelSupervisor {
-    /// Start `<exe> kernel <args>` and keep it running.
-    pub fn start(args: Vec<String>) -> anyhow::Result<Self> {
+    /// Start `<exe> kernel <args>` and keep it running (unless `process_stop`, this process's
+    /// signal flag, is set when it exits).
+    pub fn start(
+        args: Vec<String>,
+        process_stop: Option<&'static AtomicBool>,
+    ) -> anyhow::Result<Self> {
         let exe = std::env::current_exe().context("cannot find the drilltwin executable")?;
         let stop = Arc::new(AtomicBool::new(false));
         let restarts = Arc::new(AtomicU64::new(0));
@@ -112,13 +113,15 @@ impl KernelSupervisor {
                             if s.load(Ordering::SeqCst) {
                                 return;
                             }
+                            if process_stop.is_some_and(|f| f.load(Ordering::SeqCst)) {
+                                // Ctrl-C reaches the whole process group: the child stopped
+                                // because we are stopping; do not bring it back.
+                                eprintln!("kernel child exited ({status}) on the stop signal");
+                                return;
+                            }
                             eprintln!("kernel child exited ({status}); restarting it");
-                            // Let the host notice the loss first (peer timeout 500 ms): it then
-                            // re-advertises its configuration with the current first unacknowledged
-                            // seq. A kernel started earlier would read the stale advertisement in
-                            // the config history and count the samples its predecessor consumed
-                            // since then as dropped.
-                            std::thread::sleep(RESTART_DELAY);
+                            // At once: the new kernel synchronises on the host's next heartbeat
+                            // (never on the stale configuration message), see crate::live.
                             match spawn_kernel(&exe, &args) {
                                 Ok(c) => {
                                     r.fetch_add(1, Ordering::SeqCst);
@@ -232,12 +235,15 @@ pub fn run(cmd: &RunCmd, stop: &'static AtomicBool) -> anyhow::Result<()> {
     if let Some(d) = &cmd.out {
         std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
     }
-    let mut sup = KernelSupervisor::start(vec![
-        "--instance".into(),
-        instance.clone(),
-        "--wait".into(),
-        cmd.wait_arg.into(),
-    ])?;
+    let mut sup = KernelSupervisor::start(
+        vec![
+            "--instance".into(),
+            instance.clone(),
+            "--wait".into(),
+            cmd.wait_arg.into(),
+        ],
+        Some(stop),
+    )?;
     let rx = synth::spawn(cmd.config.clone(), cmd.synth.clone())?;
     let truth = Rc::new(RefCell::new(Vec::new()));
     let mut src = SynthSource {
@@ -280,6 +286,7 @@ pub fn run(cmd: &RunCmd, stop: &'static AtomicBool) -> anyhow::Result<()> {
         wait: cmd.wait,
         connect_timeout: Some(Duration::from_secs(30)),
         live: true,
+        flow: crate::live::FlowControl::default(),
     };
     let result = host_cmd::run(&hc, &mut src, &mut extra, stop);
     let restarts = sup.restarts();
@@ -303,6 +310,9 @@ pub fn run(cmd: &RunCmd, stop: &'static AtomicBool) -> anyhow::Result<()> {
         w.flush()?;
     }
     println!("{}", summary.accounting());
+    if let Some(e) = &summary.record_error {
+        println!("recording incomplete: {e}");
+    }
     let c = cmp.borrow();
     let nf = c.n.max(1) as f64;
     println!(

@@ -17,9 +17,20 @@
 //!
 //! # Accounting
 //! Each session counts the samples it consumed, the gaps in the received `seq` (`dropped`:
-//! a sample the host published that never arrived), rejected and duplicate samples. Every
-//! [`EstimateMsg`] carries the running totals and the newest consumed `input_seq`; the heartbeat
-//! carries `ack_next_seq`, the host's back-pressure credit (see [`crate::live`]).
+//! a sample the host published that never arrived), rejected (time stamp non-finite or
+//! backwards) and duplicate samples. A sample is counted when it is acknowledged (all its steps
+//! taken), so every heartbeat satisfies `consumed + rejected + dropped == ack_next_seq -
+//! resend_from` exactly. Every [`EstimateMsg`] carries the running totals including the sample
+//! being stepped, and its `input_seq`; the heartbeat carries `ack_next_seq`, the host's
+//! back-pressure credit (see [`crate::live`]).
+//!
+//! # Where a session starts counting
+//! A new session does not trust [`ConfigMsg::first_seq`]: the configuration service keeps the
+//! host's last message for late subscribers, so a runner restarted quickly may read one that is
+//! older than the host's current position. The session stays unsynchronised (heartbeat state
+//! `WAITING`, nothing is acknowledged) until the first host heartbeat of that session arrives;
+//! heartbeats have no history, so its `resend_from` is current, and drops are counted from
+//! there. Only then does the runner announce `RUNNING`, which is what makes the host (re)send.
 //!
 //! # Sessions and liveness
 //! A host session starts with a [`ConfigMsg`]; the runner builds a fresh stepper from its blob
@@ -33,8 +44,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use drilltwin_shared::wire::{
-    Channels, ConfigMsg, Estimate, EstimateMsg, Heartbeat, SurfaceInput, SurfaceSample, peer_state,
-    role,
+    Channels, ConfigMsg, Estimate, EstimateMsg, Heartbeat, SurfaceInput, SurfaceSample,
+    interp_code, peer_state, role,
 };
 use thiserror::Error;
 
@@ -147,6 +158,10 @@ pub struct ResampleStats {
     pub accepted: u64,
     /// Samples rejected (non-finite or backwards time).
     pub rejected: u64,
+    /// Of `rejected`: non-finite time stamp.
+    pub rejected_nonfinite_time: u64,
+    /// Of `rejected`: time stamp behind the previous accepted sample's.
+    pub rejected_backwards_time: u64,
     /// Grid re-anchors after a gap longer than `max_gap`.
     pub resyncs: u64,
     /// Inputs produced (= steps).
@@ -199,6 +214,7 @@ impl Resampler {
         let t = s.source_time_s;
         if !t.is_finite() {
             self.stats.rejected += 1;
+            self.stats.rejected_nonfinite_time += 1;
             return false;
         }
         let Some(prev) = self.prev else {
@@ -210,6 +226,7 @@ impl Resampler {
         };
         if t < prev.source_time_s {
             self.stats.rejected += 1;
+            self.stats.rejected_backwards_time += 1;
             return false;
         }
         self.stats.accepted += 1;
@@ -401,8 +418,13 @@ pub struct SessionReport {
     pub consumed: u64,
     /// Samples missing (gaps in seq).
     pub dropped: u64,
+    /// Samples rejected (non-finite or backwards time stamp; also in `resample`).
+    pub rejected: u64,
     /// Samples with a seq already seen (ignored).
     pub duplicates: u64,
+    /// The seq the session counted from (`consumed + rejected + dropped` cover
+    /// `start_seq .. start_seq + consumed + rejected + dropped`).
+    pub start_seq: u64,
     /// `seq` of the first sample received (the host's `first_seq` for this runner is where
     /// drop counting starts, see [`ConfigMsg::first_seq`]).
     pub first_input_seq: Option<u64>,
@@ -440,11 +462,11 @@ pub struct KernelReport {
 pub fn apply_realtime(cpu: Option<usize>, fifo_priority: Option<i32>) -> Vec<String> {
     let mut warnings = Vec::new();
     if let Some(cpu) = cpu {
-        // SAFETY: cpu_set_t is plain data; CPU_SET bounds-checks against its own size only in
-        // the sense that we check `cpu` first.
+        let max = 8 * std::mem::size_of::<libc::cpu_set_t>();
+        // SAFETY: cpu_set_t is plain data; `cpu` is checked against its size before CPU_SET.
         let rc = unsafe {
             let mut set: libc::cpu_set_t = std::mem::zeroed();
-            if cpu >= 8 * std::mem::size_of::<libc::cpu_set_t>() {
+            if cpu >= max {
                 -1
             } else {
                 libc::CPU_ZERO(&mut set);
@@ -452,7 +474,12 @@ pub fn apply_realtime(cpu: Option<usize>, fifo_priority: Option<i32>) -> Vec<Str
                 libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
             }
         };
-        if rc != 0 {
+        if cpu >= max {
+            warnings.push(format!(
+                "cannot pin to CPU {cpu}: beyond the largest CPU number {}; running unpinned",
+                max - 1
+            ));
+        } else if rc != 0 {
             warnings.push(format!(
                 "cannot pin to CPU {cpu}: {}; running unpinned",
                 std::io::Error::last_os_error()
@@ -485,9 +512,18 @@ struct Session {
     resampler: Resampler,
     /// Publish every this many steps (the stepper's wish, else the runner option).
     publish_every: u32,
+    /// Next expected sample seq; `None` until the host's heartbeat synchronised the session.
     next_seq: Option<u64>,
+    /// The seq the session counts from (the host's `resend_from` at synchronisation).
+    start_seq: u64,
+    /// Incarnation of this session in this runner (see [`Heartbeat::epoch`]).
+    epoch: u64,
     consumed: u64,
     dropped: u64,
+    rejected_nonfinite_time: u64,
+    rejected_backwards_time: u64,
+    /// Seq gap before the sample being stepped (counted as dropped when it is acknowledged).
+    pending_gap: u64,
     duplicates: u64,
     first_input_seq: Option<u64>,
     last_input_seq: Option<u64>,
@@ -502,13 +538,23 @@ struct Session {
 }
 
 impl Session {
+    /// The sample being stepped is done: count it and acknowledge it.
+    fn commit(&mut self) {
+        self.consumed += 1;
+        self.dropped += self.pending_gap;
+        self.pending_gap = 0;
+        self.next_seq = Some(self.pending_seq + 1);
+    }
+
     fn report(&self, end: SessionEnd) -> SessionReport {
         SessionReport {
             session: self.id,
             config_hash: self.hash,
             consumed: self.consumed,
             dropped: self.dropped,
+            rejected: self.rejected_nonfinite_time + self.rejected_backwards_time,
             duplicates: self.duplicates,
+            start_seq: self.start_seq,
             first_input_seq: self.first_input_seq,
             last_input_seq: self.last_input_seq,
             resample: self.resampler.stats(),
@@ -531,6 +577,8 @@ struct Runner<'a> {
     inputs: Vec<SurfaceInput>,
     report: KernelReport,
     next_hb: Instant,
+    /// Sessions started so far (the next session's epoch).
+    epochs: u64,
 }
 
 impl Runner<'_> {
@@ -555,14 +603,29 @@ impl Runner<'_> {
             ..Heartbeat::default()
         };
         if let Some(s) = sess {
-            hb.state = peer_state::RUNNING;
+            // Unsynchronised: the host must not (re)send yet (see the module docs).
+            hb.state = if s.next_seq.is_some() {
+                peer_state::RUNNING
+            } else {
+                peer_state::WAITING
+            };
             hb.session = s.id;
             hb.config_hash = s.hash;
-            hb.ack_next_seq = s.next_seq.unwrap_or(0);
+            hb.ack_next_seq = s.next_seq.unwrap_or(s.start_seq);
+            hb.resend_from = s.start_seq;
+            hb.epoch = s.epoch;
             hb.consumed = s.consumed;
             hb.dropped = s.dropped;
+            hb.rejected_nonfinite_time = s.rejected_nonfinite_time;
+            hb.rejected_backwards_time = s.rejected_backwards_time;
             hb.steps = s.resampler.stats().steps;
             hb.estimates = s.estimates;
+            hb.publish_every = s.publish_every;
+            hb.interp = match self.opts.interpolation {
+                Interpolation::Hold => interp_code::HOLD,
+                Interpolation::Linear => interp_code::LINEAR,
+            };
+            hb.max_gap_s_bits = self.opts.max_gap_s.to_bits();
         } else if let Some((id, hash)) = self.rejected {
             hb.state = peer_state::CONFIG_REJECTED;
             hb.session = id;
@@ -635,6 +698,7 @@ pub fn run_kernel(
             ..KernelReport::default()
         },
         next_hb: Instant::now(),
+        epochs: 0,
     };
     let mut idler = Idler::new(opts.ipc.wait);
     r.heartbeat(None)?;
@@ -656,6 +720,15 @@ pub fn run_kernel(
             {
                 s.last_seen = Instant::now();
                 s.host_est_ack = hb.ack_next_seq;
+                if s.next_seq.is_none() {
+                    s.next_seq = Some(hb.resend_from);
+                    s.start_seq = hb.resend_from;
+                    log::info!(
+                        "session {:016x} synchronised: counting from seq {}",
+                        s.id,
+                        hb.resend_from
+                    );
+                }
                 match hb.state {
                     peer_state::FINISHED => r.end_session(SessionEnd::Finished),
                     peer_state::STOPPING => r.end_session(SessionEnd::HostStopped),
@@ -769,9 +842,17 @@ impl Runner<'_> {
                     publish_every,
                     stepper,
                     resampler: Resampler::new(dt, self.opts.interpolation, self.opts.max_gap_s),
-                    next_seq: Some(m.first_seq),
+                    next_seq: None,
+                    start_seq: m.first_seq,
+                    epoch: {
+                        self.epochs += 1;
+                        self.epochs
+                    },
                     consumed: 0,
                     dropped: 0,
+                    rejected_nonfinite_time: 0,
+                    rejected_backwards_time: 0,
+                    pending_gap: 0,
                     duplicates: 0,
                     first_input_seq: None,
                     last_input_seq: None,
@@ -807,22 +888,38 @@ impl Runner<'_> {
 
     fn consume(&mut self, sess: &mut Session, s: &SurfaceSample) {
         sess.last_seen = Instant::now();
-        if let Some(n) = sess.next_seq {
-            if s.seq < n {
-                sess.duplicates += 1;
+        let n = match sess.next_seq {
+            Some(n) => n,
+            None => {
+                // The host sends only after we announced RUNNING, i.e. after synchronising; a
+                // sample before that is a leftover of an earlier host.
+                self.report.discarded += 1;
                 return;
             }
-            sess.dropped += s.seq - n;
+        };
+        if s.seq < n {
+            sess.duplicates += 1;
+            return;
         }
+        let gap = s.seq - n;
         sess.first_input_seq.get_or_insert(s.seq);
-        sess.consumed += 1;
         sess.last_input_seq = Some(s.seq);
         self.inputs.clear();
-        sess.resampler.push(s, &mut self.inputs);
+        if !sess.resampler.push(s, &mut self.inputs) {
+            if s.source_time_s.is_finite() {
+                sess.rejected_backwards_time += 1;
+            } else {
+                sess.rejected_nonfinite_time += 1;
+            }
+            sess.dropped += gap;
+            sess.next_seq = Some(s.seq + 1);
+            return;
+        }
         sess.pending.extend(self.inputs.drain(..));
         sess.pending_seq = s.seq;
+        sess.pending_gap = gap;
         if sess.pending.is_empty() {
-            sess.next_seq = Some(s.seq + 1);
+            sess.commit();
         }
     }
 
@@ -872,8 +969,9 @@ impl Runner<'_> {
                     config_hash: sess.hash,
                     step,
                     step_time_ns,
-                    consumed: sess.consumed,
-                    dropped: sess.dropped,
+                    // Including the sample being stepped.
+                    consumed: sess.consumed + 1,
+                    dropped: sess.dropped + sess.pending_gap,
                     estimate,
                 })?;
                 sess.estimates += 1;
@@ -887,7 +985,7 @@ impl Runner<'_> {
         if sess.pending.is_empty() {
             // Acknowledge only now: a heartbeat during the catch-up must not tell the host
             // that this sample is done while its estimates are still being produced.
-            sess.next_seq = Some(sess.pending_seq + 1);
+            sess.commit();
             return Ok(Progress::Finished);
         }
         Ok(if stepped > 0 {

@@ -282,7 +282,7 @@ pub mod peer_state {
 #[cfg_attr(
     feature = "iceoryx2",
     derive(ZeroCopySend),
-    type_name("drilltwin.Heartbeat.v1")
+    type_name("drilltwin.Heartbeat.v2")
 )]
 #[repr(C)]
 pub struct Heartbeat {
@@ -299,7 +299,9 @@ pub struct Heartbeat {
     /// Runner: every sample with `seq < ack_next_seq` has been taken out of the input buffer
     /// (consumed or counted as dropped). Host: next expected estimate `seq`.
     pub ack_next_seq: u64,
-    /// Runner: samples consumed in this session. Host: samples published.
+    /// Runner: samples consumed (accepted and fully stepped) in this session, counted when
+    /// acknowledged, so `consumed + rejected_* + dropped == ack_next_seq - resend_from`.
+    /// Host: samples published.
     pub consumed: u64,
     /// Runner: samples missing (seq gaps) in this session. Host: estimates missing.
     pub dropped: u64,
@@ -307,10 +309,40 @@ pub struct Heartbeat {
     pub steps: u64,
     /// Runner: estimates published in this session. Host: estimates received.
     pub estimates: u64,
+    /// Host: the first sample seq it will (re)send to a runner that takes its session over
+    /// (the oldest unacknowledged one). A runner starting a session counts drops from the
+    /// first of these it receives (heartbeats have no history, so it is never stale).
+    /// Runner: the seq its session started counting from.
+    pub resend_from: u64,
+    /// Runner: incarnation of the session (changes when the runner restarts a session, e.g.
+    /// after timing the host out), so the host can tell fresh counters from continued ones.
+    /// Host: 0.
+    pub epoch: u64,
+    /// Runner: samples rejected in this session for a non-finite time stamp. Host: 0.
+    pub rejected_nonfinite_time: u64,
+    /// Runner: samples rejected in this session for a time stamp behind the previous one.
+    /// Host: 0.
+    pub rejected_backwards_time: u64,
+    /// Runner: its gap that re-anchors the grid, s, as `f64::to_bits`. Host: 0.
+    pub max_gap_s_bits: u64,
+    /// Runner: publish interval in steps of the session. Host: 0.
+    pub publish_every: u32,
+    /// Runner: between-sample input, one of [`interp_code`]. Host: 0.
+    pub interp: u32,
     /// One of [`peer_state`].
     pub state: u32,
     /// One of [`role`].
     pub role: u32,
+}
+
+/// The runner's between-sample input in a [`Heartbeat`].
+pub mod interp_code {
+    /// Unknown (host heartbeats).
+    pub const UNKNOWN: u32 = 0;
+    /// Zero-order hold.
+    pub const HOLD: u32 = 1;
+    /// Linear.
+    pub const LINEAR: u32 = 2;
 }
 
 /// Host → runner: the configuration, once per session, as a postcard blob.
