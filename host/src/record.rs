@@ -12,7 +12,10 @@
 //! | 2 + n | tool version string: u16 length, UTF-8 bytes |
 //! | 4 + m | config blob (postcard bytes of the run's config, opaque here): u32 length, bytes |
 //! | 8 | 64-bit FNV-1a hash of the config blob ([`drilltwin_shared::config::fnv1a64`], the same hash as `Config::hash64`) |
-//! | 4 | CRC32 of the header bytes after the magic, up to and including the hash |
+//! | 1 (+ 13) | version ≥ 2: runner options present (1) or not (0); if present: u8 interpolation (1 hold, 2 linear), u32 publish interval in steps, u64 `f64::to_bits` of the gap that re-anchors the grid, s ([`RunnerOptions`]) |
+//! | 4 | CRC32 of the header bytes after the magic, up to and including the previous field |
+//!
+//! Version 1 files (no runner options) are still read; their [`Header::runner`] is `None`.
 //!
 //! Then records, each `[u32 length][u32 CRC32 of payload][payload]`, payload = postcard of
 //! [`Record`].
@@ -38,8 +41,10 @@ use thiserror::Error;
 
 /// The first 8 bytes of every recording.
 pub const MAGIC: [u8; 8] = *b"DTWINREC";
-/// The format version this build writes and reads.
-pub const FORMAT_VERSION: u16 = 1;
+/// The format version this build writes (it reads this one and [`FORMAT_VERSION_V1`]).
+pub const FORMAT_VERSION: u16 = 2;
+/// The first format version (no runner options in the header), still read.
+pub const FORMAT_VERSION_V1: u16 = 1;
 /// Default limit on a record's payload length, bytes (1 MiB).
 pub const DEFAULT_MAX_RECORD_LEN: u32 = 1 << 20;
 /// Limit on the header's config blob, bytes (16 MiB).
@@ -63,6 +68,18 @@ pub enum Record {
     },
 }
 
+/// The kernel runner options that, with the configuration, determine the estimates of a
+/// recording (what `drilltwin replay` needs to reproduce it without being told).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RunnerOptions {
+    /// Between-sample input: 1 hold, 2 linear (as [`drilltwin_shared::wire::interp_code`]).
+    pub interp: u8,
+    /// Publish interval, steps.
+    pub publish_every: u32,
+    /// The gap that re-anchors the grid, s, as `f64::to_bits`.
+    pub max_gap_s_bits: u64,
+}
+
 /// The recording header.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Header {
@@ -74,6 +91,9 @@ pub struct Header {
     pub config: Vec<u8>,
     /// FNV-1a 64 hash of `config`.
     pub config_hash: u64,
+    /// The runner options of the kernel that produced the estimates (version ≥ 2; `None` if
+    /// the file is version 1 or no kernel served the session).
+    pub runner: Option<RunnerOptions>,
 }
 
 impl Header {
@@ -85,7 +105,14 @@ impl Header {
             tool_version: tool_version.into(),
             config,
             config_hash,
+            runner: None,
         }
+    }
+
+    /// With these runner options.
+    pub fn with_runner(mut self, runner: Option<RunnerOptions>) -> Self {
+        self.runner = runner;
+        self
     }
 
     /// The encoded header bytes.
@@ -115,6 +142,17 @@ impl Header {
         out.extend_from_slice(&cfg_len.to_le_bytes());
         out.extend_from_slice(&self.config);
         out.extend_from_slice(&self.config_hash.to_le_bytes());
+        if self.version >= 2 {
+            match &self.runner {
+                None => out.push(0),
+                Some(r) => {
+                    out.push(1);
+                    out.push(r.interp);
+                    out.extend_from_slice(&r.publish_every.to_le_bytes());
+                    out.extend_from_slice(&r.max_gap_s_bits.to_le_bytes());
+                }
+            }
+        }
         let crc = crc32fast::hash(&out[MAGIC.len()..]);
         out.extend_from_slice(&crc.to_le_bytes());
         Ok(out)
@@ -135,7 +173,7 @@ impl Header {
         let mut b2 = [0u8; 2];
         hr.exact(&mut b2, true)?;
         let version = u16::from_le_bytes(b2);
-        if version != FORMAT_VERSION {
+        if version != FORMAT_VERSION && version != FORMAT_VERSION_V1 {
             return Err(RecordError::UnsupportedVersion {
                 found: version,
                 supported: FORMAT_VERSION,
@@ -160,6 +198,31 @@ impl Header {
         let mut b8 = [0u8; 8];
         hr.exact(&mut b8, true)?;
         let config_hash = u64::from_le_bytes(b8);
+        let mut runner = None;
+        if version >= 2 {
+            let mut b1 = [0u8; 1];
+            hr.exact(&mut b1, true)?;
+            match b1[0] {
+                0 => {}
+                1 => {
+                    hr.exact(&mut b1, true)?;
+                    let interp = b1[0];
+                    hr.exact(&mut b4, true)?;
+                    let publish_every = u32::from_le_bytes(b4);
+                    hr.exact(&mut b8, true)?;
+                    runner = Some(RunnerOptions {
+                        interp,
+                        publish_every,
+                        max_gap_s_bits: u64::from_le_bytes(b8),
+                    });
+                }
+                other => {
+                    return Err(RecordError::BadHeader {
+                        what: format!("runner options flag is {other} (expected 0 or 1)"),
+                    });
+                }
+            }
+        }
         let computed_crc = hr.crc.clone().finalize();
         hr.exact(&mut b4, false)?;
         let stored_crc = u32::from_le_bytes(b4);
@@ -184,6 +247,7 @@ impl Header {
                 tool_version,
                 config,
                 config_hash,
+                runner,
             },
             len,
         ))
@@ -382,6 +446,11 @@ impl Recorder {
     /// Create (truncate) `path` and write the header; [`FlushPolicy::Buffered`].
     pub fn create(path: impl AsRef<Path>, header: &Header) -> Result<Self, RecordError> {
         let f = File::create(path).map_err(|source| RecordError::Io { offset: 0, source })?;
+        Self::from_file(f, header)
+    }
+
+    /// Write the header to an open (empty) file; [`FlushPolicy::Buffered`].
+    pub fn from_file(f: File, header: &Header) -> Result<Self, RecordError> {
         RecordWriter::new(BufWriter::with_capacity(64 * 1024, f), header)
     }
 
@@ -966,7 +1035,7 @@ mod tests {
             RecordReader::new(&b[..]),
             Err(RecordError::UnsupportedVersion {
                 found: 9,
-                supported: 1
+                supported: FORMAT_VERSION
             })
         ));
         // A config byte changed: CRC catches it.
@@ -1062,6 +1131,64 @@ mod tests {
                 failed = rec.flush().is_err();
             }
             assert!(failed);
+        }
+    }
+
+    #[test]
+    fn version_1_files_are_still_read_and_version_2_keeps_the_runner_options() {
+        let runner = RunnerOptions {
+            interp: 1,
+            publish_every: 7,
+            max_gap_s_bits: 60.0f64.to_bits(),
+        };
+        // Version 2 with and without runner options.
+        for r in [Some(runner), None] {
+            let h = header().with_runner(r);
+            let mut w = RecordWriter::new(Vec::new(), &h).unwrap();
+            w.write(&mixed(0)).unwrap();
+            let bytes = w.into_inner().unwrap();
+            let rd = RecordReader::new(&bytes[..]).unwrap();
+            assert_eq!(rd.header().version, FORMAT_VERSION);
+            assert_eq!(rd.header().runner, r);
+            assert_eq!(rd.header(), &h);
+            let recs: Vec<Record> = rd.map(|x| x.unwrap()).collect();
+            assert_eq!(recs, [mixed(0)]);
+        }
+        // A version 1 file, byte for byte as the first format wrote it.
+        let mut v1 = Vec::new();
+        v1.extend_from_slice(&MAGIC);
+        v1.extend_from_slice(&1u16.to_le_bytes());
+        let tool = b"drilltwin 0.1.0";
+        v1.extend_from_slice(&(tool.len() as u16).to_le_bytes());
+        v1.extend_from_slice(tool);
+        let cfg = [9u8, 8, 7];
+        v1.extend_from_slice(&3u32.to_le_bytes());
+        v1.extend_from_slice(&cfg);
+        v1.extend_from_slice(&fnv1a64(&cfg).to_le_bytes());
+        let crc = crc32fast::hash(&v1[8..]);
+        v1.extend_from_slice(&crc.to_le_bytes());
+        let mut h1 = Header::new("drilltwin 0.1.0", cfg.to_vec());
+        h1.version = FORMAT_VERSION_V1;
+        assert_eq!(h1.encode().unwrap(), v1, "v1 encoding is unchanged");
+        let payload = postcard::to_stdvec(&mixed(1)).unwrap();
+        v1.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+        v1.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
+        v1.extend_from_slice(&payload);
+        let rd = RecordReader::new(&v1[..]).unwrap();
+        assert_eq!(rd.header().version, 1);
+        assert_eq!(rd.header().runner, None);
+        assert_eq!(rd.header().config, cfg);
+        let recs: Vec<Record> = rd.map(|x| x.unwrap()).collect();
+        assert_eq!(recs, [mixed(1)]);
+        // A bad runner flag is a header error naming the field.
+        let mut b = header().encode().unwrap();
+        let at = b.len() - 5;
+        b[at] = 7;
+        match RecordReader::new(&b[..]) {
+            Err(RecordError::BadHeader { what }) => {
+                assert!(what.contains("runner options flag is 7"))
+            }
+            other => panic!("{other:?}"),
         }
     }
 

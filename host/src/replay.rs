@@ -5,10 +5,13 @@
 //! kernel — a child process over iceoryx2 (default), or in-process with the same
 //! [`Resampler`] + twin the runner uses (`--inproc`) — and compares the estimates with the
 //! recorded ones field by field, bit for bit. They are identical when the tool version and
-//! the configuration hash match, the kernel options match (interpolation, publish interval:
-//! the defaults unless given), and the recorded run had no kernel restart (a restarted kernel
-//! starts a fresh twin; the recording marks it with an event). Otherwise the summary gives the
-//! number of differing estimates and the largest absolute difference per field.
+//! the configuration hash match, the kernel options match, and the recorded run had no kernel
+//! restart (a restarted kernel starts a fresh twin; the recording marks it with an event).
+//! The kernel options (interpolation, publish interval, gap that re-anchors the grid) come from
+//! the recording's header (format ≥ 2, written from what the kernel reported); `--interp` and
+//! `--publish-every` override them (noted as a caveat when they differ), and for a version-1
+//! recording they default to linear and the configuration's interval. Otherwise the summary
+//! gives the number of differing estimates and the largest absolute difference per field.
 
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -18,7 +21,7 @@ use anyhow::Context;
 use drilltwin_shared::config::fnv1a64;
 use drilltwin_shared::{Estimate, SurfaceInput, SurfaceSample};
 
-use crate::host_cmd::{EV_RECONNECTED, tool_version};
+use crate::host_cmd::{EV_RECONNECTED, EV_RUNNER_CHANGED, tool_version};
 use crate::kernel_cmd::{TwinStepper, decode_config};
 use crate::live::{HostOptions, run_host};
 use crate::record::{Header, Record, RecordReader};
@@ -124,7 +127,7 @@ pub fn run_via_kernel(
     if let Some(k) = publish_every {
         args.extend(["--publish-every".into(), k.to_string()]);
     }
-    let mut sup = KernelSupervisor::start(args)?;
+    let mut sup = KernelSupervisor::start(args, None)?;
     let opts = HostOptions::new(instance, cfg_blob.to_vec())
         .connect_timeout(Some(Duration::from_secs(30)));
     let stop = AtomicBool::new(false);
@@ -258,15 +261,66 @@ impl ReplayReport {
     }
 }
 
-/// Replay a recording (see the module docs).
+/// The runner options to replay a recording with: the overrides if given, else the header's
+/// (format ≥ 2), else the defaults (linear, the configuration's interval). Differences between
+/// an override and the header are appended to `caveats`.
+pub fn replay_options(
+    header: &Header,
+    interp: Option<Interpolation>,
+    publish_every: Option<u32>,
+    caveats: &mut Vec<String>,
+) -> (Interpolation, Option<u32>) {
+    let rec_interp = header.runner.and_then(|r| match u32::from(r.interp) {
+        drilltwin_shared::wire::interp_code::HOLD => Some(Interpolation::Hold),
+        drilltwin_shared::wire::interp_code::LINEAR => Some(Interpolation::Linear),
+        _ => None,
+    });
+    let rec_every = header.runner.map(|r| r.publish_every).filter(|&k| k >= 1);
+    if let (Some(a), Some(b)) = (interp, rec_interp)
+        && a != b
+    {
+        caveats.push(format!(
+            "--interp {a:?} overrides the recorded kernel's {b:?}"
+        ));
+    }
+    if let (Some(a), Some(b)) = (publish_every, rec_every)
+        && a != b
+    {
+        caveats.push(format!(
+            "--publish-every {a} overrides the recorded kernel's {b}"
+        ));
+    }
+    if let Some(r) = header.runner {
+        let g = f64::from_bits(r.max_gap_s_bits);
+        if g.to_bits() != MAX_GAP_S.to_bits() {
+            caveats.push(format!(
+                "the recorded kernel re-anchored the grid after gaps of {g} s, this replay after {MAX_GAP_S} s"
+            ));
+        }
+    }
+    (
+        interp.or(rec_interp).unwrap_or(Interpolation::Linear),
+        publish_every.or(rec_every),
+    )
+}
+
+/// Replay a recording (see the module docs); `interp` and `publish_every` override the
+/// recorded runner options.
 pub fn replay(
     path: &Path,
     inproc: bool,
-    interp: Interpolation,
+    interp: Option<Interpolation>,
     publish_every: Option<u32>,
 ) -> anyhow::Result<ReplayReport> {
     let rec = read(path)?;
     let mut caveats = Vec::new();
+    let (interp, publish_every) = replay_options(&rec.header, interp, publish_every, &mut caveats);
+    if rec.events.iter().any(|e| e.1 == EV_RUNNER_CHANGED) {
+        caveats.push(
+            "a kernel that served the recorded run after a reconnect had other runner options"
+                .into(),
+        );
+    }
     if rec.header.tool_version != tool_version() {
         caveats.push(format!(
             "recorded by {:?}, replayed by {:?}",
