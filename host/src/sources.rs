@@ -17,6 +17,16 @@
 //!
 //! Before anything is sent, samples with a non-finite or backwards time are rejected here and
 //! counted with their reason ([`SourceStats`]), so the kernel never has to.
+//!
+//! # Pason handshake / keep-alive
+//! A Pason EDR (DOCU225) sends WITS0 only once the peer has sent it a valid packet, and keeps
+//! the link only while it goes on receiving them (RIG-DATA.md §3.1). Over TCP (both `tcp://` and
+//! `listen://`) the host therefore writes [`KEEPALIVE_FRAME`] (`&&`, `0111-9999` — record 01
+//! item 11 with the null value — `!!`) as soon as the link is up and then every
+//! [`Wits0Link::keepalive`] (default [`DEFAULT_KEEPALIVE_S`] = 30 s, the period witskit's Pason
+//! reader uses; `--wits-keepalive 0` turns it off). It is on by default because without it a
+//! Pason feed is silent, while other WITS0 servers ignore a null-valued item. A failed write
+//! ends the keep-alive (the read side reports the broken link); stdin has no return channel.
 
 use std::io::Read;
 use std::net::{TcpListener, TcpStream};
@@ -120,6 +130,25 @@ impl SourceStats {
 pub trait CountedSource: SampleSource {
     /// Counters so far.
     fn stats(&self) -> SourceStats;
+    /// Faults injected, if this is a [`crate::faults::FaultySource`].
+    fn faults(&self) -> Option<crate::faults::FaultStats> {
+        None
+    }
+}
+
+impl<T: SampleSource + ?Sized> SampleSource for Box<T> {
+    fn pull(&mut self) -> Pull {
+        (**self).pull()
+    }
+}
+
+impl<T: CountedSource + ?Sized> CountedSource for Box<T> {
+    fn stats(&self) -> SourceStats {
+        (**self).stats()
+    }
+    fn faults(&self) -> Option<crate::faults::FaultStats> {
+        (**self).faults()
+    }
 }
 
 /// Rejects samples with a non-finite or backwards time (counting them).
@@ -257,6 +286,76 @@ pub fn csv_source(path: &std::path::Path, pace: Pace) -> anyhow::Result<Box<dyn 
     )))
 }
 
+/// The Pason handshake / keep-alive frame.
+pub const KEEPALIVE_FRAME: &[u8] = b"&&\r\n0111-9999\r\n!!\r\n";
+/// Default keep-alive period, s (`--wits-keepalive`).
+pub const DEFAULT_KEEPALIVE_S: f64 = 30.0;
+
+/// Options of a WITS0 TCP link.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Wits0Link {
+    /// Send [`KEEPALIVE_FRAME`] on connect and then this often (`None`: never).
+    pub keepalive: Option<Duration>,
+}
+
+impl Default for Wits0Link {
+    fn default() -> Self {
+        Self {
+            keepalive: Some(Duration::from_secs_f64(DEFAULT_KEEPALIVE_S)),
+        }
+    }
+}
+
+/// Write [`KEEPALIVE_FRAME`] to `w` now and every `period` until a write fails or `done` is
+/// set (checked at least every 100 ms). Returns the frames written.
+fn keepalive_loop(
+    mut w: impl std::io::Write,
+    period: Duration,
+    done: &std::sync::atomic::AtomicBool,
+) -> u64 {
+    use std::sync::atomic::Ordering;
+    let mut sent = 0;
+    let mut next = Instant::now();
+    while !done.load(Ordering::Relaxed) {
+        let now = Instant::now();
+        if now >= next {
+            if let Err(e) = w.write_all(KEEPALIVE_FRAME).and_then(|()| w.flush()) {
+                log::warn!("WITS0 keep-alive stopped after {sent} frames: {e}");
+                break;
+            }
+            sent += 1;
+            next = now + period;
+        }
+        std::thread::sleep(
+            next.saturating_duration_since(now)
+                .min(Duration::from_millis(100)),
+        );
+    }
+    sent
+}
+
+fn start_keepalive(
+    s: &TcpStream,
+    link: Wits0Link,
+) -> anyhow::Result<Option<Arc<std::sync::atomic::AtomicBool>>> {
+    let Some(period) = link.keepalive else {
+        return Ok(None);
+    };
+    let w = s
+        .try_clone()
+        .context("cannot clone the WITS0 socket for the keep-alive")?;
+    let done = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let d = done.clone();
+    std::thread::Builder::new()
+        .name("wits0-keepalive".into())
+        .spawn(move || {
+            let n = keepalive_loop(w, period, &d);
+            log::info!("WITS0 keep-alive: {n} frames sent");
+        })
+        .context("cannot start the WITS0 keep-alive thread")?;
+    Ok(Some(done))
+}
+
 /// A WITS0 stream read by a thread.
 pub struct Wits0Source {
     rx: Receiver<SurfaceSample>,
@@ -295,18 +394,28 @@ impl CountedSource for Wits0Source {
     }
 }
 
-/// A WITS0 source: `rate_hz` stamps frames at `k / rate_hz`, else by the receive clock.
-pub fn wits0_source(spec: &SourceSpec, rate_hz: Option<f64>) -> anyhow::Result<Wits0Source> {
+/// A WITS0 source: `rate_hz` stamps frames at `k / rate_hz`, else by the receive clock; over
+/// TCP with the keep-alive of `link`.
+pub fn wits0_source(
+    spec: &SourceSpec,
+    rate_hz: Option<f64>,
+    link: Wits0Link,
+) -> anyhow::Result<Wits0Source> {
+    let mut keepalive = None;
     let reader: Box<dyn Read + Send> = match spec {
         SourceSpec::Wits0Stdin => Box::new(std::io::stdin()),
         SourceSpec::Wits0Tcp(addr) => {
-            Box::new(TcpStream::connect(addr).with_context(|| format!("cannot connect to {addr}"))?)
+            let s =
+                TcpStream::connect(addr).with_context(|| format!("cannot connect to {addr}"))?;
+            keepalive = start_keepalive(&s, link)?;
+            Box::new(s)
         }
         SourceSpec::Wits0Listen(addr) => {
             let l = TcpListener::bind(addr).with_context(|| format!("cannot listen on {addr}"))?;
             eprintln!("waiting for a WITS0 client on {}", l.local_addr()?);
             let (s, peer) = l.accept().context("accept failed")?;
             eprintln!("WITS0 client {peer} connected");
+            keepalive = start_keepalive(&s, link)?;
             Box::new(s)
         }
         SourceSpec::Csv(_) => anyhow::bail!("not a WITS0 source"),
@@ -341,6 +450,9 @@ pub fn wits0_source(spec: &SourceSpec, rate_hz: Option<f64>) -> anyhow::Result<W
             if let Ok(mut g) = sh.lock() {
                 g.rejected_parse = st.frames_malformed();
             }
+            if let Some(k) = keepalive {
+                k.store(true, std::sync::atomic::Ordering::Relaxed);
+            }
         })
         .context("cannot start the WITS0 reader thread")?;
     Ok(Wits0Source {
@@ -356,10 +468,11 @@ pub fn open(
     spec: &SourceSpec,
     pace: Pace,
     rate_hz: Option<f64>,
+    link: Wits0Link,
 ) -> anyhow::Result<Box<dyn CountedSource>> {
     match spec {
         SourceSpec::Csv(p) => csv_source(p, pace),
-        _ => Ok(Box::new(wits0_source(spec, rate_hz)?)),
+        _ => Ok(Box::new(wits0_source(spec, rate_hz, link)?)),
     }
 }
 
@@ -383,6 +496,99 @@ mod tests {
         assert_eq!("x2.5".parse(), Ok(Pace::Factor(2.5)));
         assert_eq!("rig".parse(), Ok(Pace::Rig));
         assert!("x0".parse::<Pace>().is_err());
+    }
+
+    /// A local "EDR": accepts the host's connection, records what the host writes, and sends
+    /// WITS0 frames only after the first handshake arrived (as a Pason EDR does).
+    /// When each keep-alive frame arrived, and every byte the host wrote.
+    type Received = (Vec<Instant>, Vec<u8>);
+
+    fn edr(frames: usize) -> (String, std::thread::JoinHandle<Received>) {
+        use std::io::Write;
+        let l = TcpListener::bind("127.0.0.1:0").unwrap();
+        let addr = l.local_addr().unwrap().to_string();
+        let h = std::thread::spawn(move || {
+            let (mut s, _) = l.accept().unwrap();
+            s.set_read_timeout(Some(Duration::from_millis(50))).unwrap();
+            let t0 = Instant::now();
+            let mut got = Vec::new();
+            let mut at = Vec::new();
+            let mut sent = 0;
+            let mut buf = [0u8; 256];
+            while t0.elapsed() < Duration::from_millis(1500) {
+                match s.read(&mut buf) {
+                    Ok(0) => break,
+                    Ok(n) => {
+                        got.extend_from_slice(&buf[..n]);
+                        let frames_in = got
+                            .windows(KEEPALIVE_FRAME.len())
+                            .filter(|w| *w == KEEPALIVE_FRAME)
+                            .count();
+                        while at.len() < frames_in {
+                            at.push(Instant::now());
+                        }
+                    }
+                    Err(_) => {}
+                }
+                if !at.is_empty() && sent < frames {
+                    s.write_all(b"&&\r\n0120120.0\r\n0114150.0\r\n!!\r\n")
+                        .unwrap();
+                    sent += 1;
+                }
+            }
+            (at, got)
+        });
+        (addr, h)
+    }
+
+    #[test]
+    fn pason_keepalive_frames_arrive_on_connect_and_periodically() {
+        let (addr, edr_thread) = edr(5);
+        let spec = SourceSpec::Wits0Tcp(addr);
+        let t0 = Instant::now();
+        let link = Wits0Link {
+            keepalive: Some(Duration::from_millis(200)),
+        };
+        let mut src = wits0_source(&spec, Some(1.0), link).unwrap();
+        let (at, got) = edr_thread.join().unwrap();
+        // Every byte the host wrote is a whole keep-alive frame.
+        assert_eq!(got.len() % KEEPALIVE_FRAME.len(), 0, "{got:?}");
+        assert_eq!(got.len() / KEEPALIVE_FRAME.len(), at.len());
+        // The first on connect (generous bound for a loaded machine), then every ~200 ms over
+        // the EDR's 1.5 s: at least 4 in all, not more than one per period.
+        assert!(at[0] - t0 < Duration::from_millis(1000), "{:?}", at[0] - t0);
+        assert!((4..=9).contains(&at.len()), "{} frames", at.len());
+        for w in at.windows(2) {
+            assert!(
+                w[1] - w[0] >= Duration::from_millis(150),
+                "{:?}",
+                w[1] - w[0]
+            );
+        }
+        // The EDR answered the handshake: its frames came through.
+        let mut samples = 0;
+        let t = Instant::now();
+        while t.elapsed() < Duration::from_secs(10) {
+            match src.pull() {
+                Pull::Sample(_) => samples += 1,
+                Pull::Done => break,
+                Pull::Pending(_) => std::thread::sleep(Duration::from_millis(5)),
+            }
+        }
+        assert_eq!(samples, 5);
+    }
+
+    #[test]
+    fn no_keepalive_when_switched_off() {
+        let (addr, edr_thread) = edr(0);
+        let link = Wits0Link { keepalive: None };
+        let _src = wits0_source(&SourceSpec::Wits0Tcp(addr), None, link).unwrap();
+        let (at, got) = edr_thread.join().unwrap();
+        assert!(at.is_empty() && got.is_empty(), "{got:?}");
+        assert_eq!(
+            Wits0Link::default().keepalive,
+            Some(Duration::from_secs(30))
+        );
     }
 
     #[test]
