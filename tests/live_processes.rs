@@ -220,3 +220,274 @@ fn kill9_of_the_host_leaves_the_kernel_serving_the_next_host() {
     assert!(summary.contains("2 session(s)"), "{summary}");
     assert!(summary.contains("host timeouts 1"), "{summary}");
 }
+
+/// Files of iceoryx2 instance `inst` in /dev/shm and /tmp/iceoryx2 (recursively), except the
+/// one 16-byte `global_mgmt` file per prefix that iceoryx2 keeps by design (DEPS-NOTES §1).
+fn iox_files(inst: &str) -> Vec<String> {
+    let prefix = format!("dt_{inst}_");
+    let mut out = Vec::new();
+    let mut dirs = vec![
+        std::path::PathBuf::from("/dev/shm"),
+        std::path::PathBuf::from("/tmp/iceoryx2"),
+    ];
+    while let Some(d) = dirs.pop() {
+        let Ok(rd) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in rd.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                dirs.push(p);
+                continue;
+            }
+            let name = e.file_name().to_string_lossy().to_string();
+            if name.starts_with(&prefix) && !name.ends_with(".global_mgmt") {
+                out.push(p.display().to_string());
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn sigterm_and_sigint_end_host_and_kernel_cleanly_and_leave_nothing_stale() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = small_config(dir.path());
+    let csv = dir.path().join("in.csv");
+    write_csv(&csv, &samples(30_000, 0.0, 1e-3)); // 30 s rig time, ~7 s at x4
+    let inst = "t_e2e_signals";
+    for f in iox_files(inst) {
+        let _ = std::fs::remove_file(f);
+    }
+    let mut k = Proc::spawn("kernel", &["kernel", "--instance", inst], None);
+    for (i, (sig, name)) in [(common::SIGTERM, "SIGTERM"), (common::SIGINT, "SIGINT")]
+        .into_iter()
+        .enumerate()
+    {
+        let rec = dir.path().join(format!("h{i}.rec"));
+        let mut h = Proc::spawn(
+            name,
+            &[
+                "host",
+                "--input",
+                csv.to_str().unwrap(),
+                "--pace",
+                "x4",
+                "--config",
+                cfg.to_str().unwrap(),
+                "--instance",
+                inst,
+                "--record",
+                rec.to_str().unwrap(),
+                "--quiet",
+            ],
+            None,
+        );
+        h.wait_line("connected to kernel", T);
+        std::thread::sleep(Duration::from_millis(800));
+        h.signal(sig);
+        let sent_at = Instant::now();
+        let st = h.wait(Duration::from_secs(10));
+        eprintln!("host {name}: exited {st:?} after {:?}", sent_at.elapsed());
+        assert!(st.success(), "host on {name}: {st:?}\n{}", h.stderr_text());
+        let err = h.stderr_text();
+        assert!(err.contains("stopped by signal"), "{err}");
+        // The final accounting is printed and closes: what was in flight is named.
+        let line = common::accounting_line(&err);
+        let acc = common::Acc::parse(&line);
+        acc.assert_closed(&line);
+        assert!(acc.sent > 0 && acc.sent < 30_000, "{line}");
+        assert_eq!((acc.dropped, acc.est_lost), (0, 0), "{line}");
+        // The recording is closed and readable: every sample sent is in it, no torn tail.
+        let r = replay::read(&rec).unwrap();
+        assert!(r.problems.is_empty(), "{:?}", r.problems);
+        assert_eq!(r.inputs.len() as u64, acc.sent);
+        assert_eq!(r.estimates.len() as u64, acc.est);
+        assert!(r.header.runner.is_some());
+        // The kernel saw the host's goodbye (no timeout) and keeps serving.
+        assert!(k.child.as_mut().unwrap().try_wait().unwrap().is_none());
+    }
+    // SIGTERM of the kernel while a host streams: the host is told at once, waits, and a new
+    // kernel serves it to the end.
+    let mut h = Proc::spawn(
+        "host3",
+        &[
+            "host",
+            "--input",
+            csv.to_str().unwrap(),
+            "--pace",
+            "x8",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--instance",
+            inst,
+            "--quiet",
+        ],
+        None,
+    );
+    h.wait_line("connected to kernel", T);
+    std::thread::sleep(Duration::from_millis(500));
+    k.signal(common::SIGINT);
+    let st = k.wait(Duration::from_secs(10));
+    assert!(st.success(), "kernel on SIGINT: {st:?}");
+    let (_, summary) = k.wait_line("session(s)", Duration::from_secs(2));
+    assert!(summary.contains("3 session(s)"), "{summary}");
+    assert!(summary.contains("host timeouts 0"), "{summary}");
+    h.wait_line("kernel announced its shutdown", Duration::from_secs(5));
+    let mut k2 = Proc::spawn("kernel2", &["kernel", "--instance", inst], None);
+    h.wait_line("reconnected to kernel", Duration::from_secs(10));
+    let st = h.wait(T);
+    assert!(st.success(), "{}", h.stderr_text());
+    let line = common::accounting_line(&h.stderr_text());
+    let acc = common::Acc::parse(&line);
+    acc.assert_closed(&line);
+    assert_eq!(
+        (acc.sent, acc.consumed, acc.dropped),
+        (30_000, 30_000, 0),
+        "{line}"
+    );
+    assert_eq!((acc.losses, acc.reconnects), (1, 1), "{line}");
+    k2.term();
+    assert!(k2.wait(Duration::from_secs(10)).success());
+    let (_, summary) = k2.wait_line("session(s)", Duration::from_secs(2));
+    // It found nothing stale of its predecessor (which ended cleanly).
+    assert!(summary.contains("stale nodes cleaned 0/0"), "{summary}");
+    // Both ended cleanly: no node or port files of this instance remain.
+    std::thread::sleep(Duration::from_millis(100));
+    let left = iox_files(inst);
+    assert!(left.is_empty(), "stale iceoryx2 files: {left:?}");
+}
+
+#[test]
+fn ctrl_c_of_drilltwin_run_stops_kernel_child_and_host_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let cfg = dir.path().join("mid.toml");
+    std::fs::write(
+        &cfg,
+        "[sim]\nelements = 32\ndt_s = 1.0e-4\noutput_hz = 200.0\n[tool]\nenabled = false\n",
+    )
+    .unwrap();
+    let mut p = Proc::spawn_group(
+        "run",
+        &[
+            "run",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--duration",
+            "60",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    let (_, line) = p.wait_line("kernel child pid", T);
+    let pid: i32 = line.rsplit(' ').next().unwrap().parse().unwrap();
+    p.wait_line("connected to kernel", T);
+    std::thread::sleep(Duration::from_millis(800));
+    // A terminal's Ctrl-C: SIGINT to the whole process group (run and its kernel child).
+    p.signal_group(common::SIGINT);
+    let st = p.wait(Duration::from_secs(15));
+    let so = p.stdout_text();
+    let err = p.stderr_text();
+    assert!(st.success(), "{st:?}\n{err}\n{so}");
+    assert!(so.contains("stopped by signal"), "{so}");
+    assert!(!err.contains("restarting it"), "{err}");
+    let line = common::accounting_line(&so);
+    let acc = common::Acc::parse(&line);
+    acc.assert_closed(&line);
+    assert_eq!((acc.dropped, acc.est_lost), (0, 0), "{line}");
+    assert!(!common::pid_alive(pid), "kernel child {pid} still alive");
+    let r = replay::read(&out.join("session.rec")).unwrap();
+    assert!(r.problems.is_empty(), "{:?}", r.problems);
+    assert_eq!(r.inputs.len() as u64, acc.sent);
+}
+
+#[test]
+fn fifo_and_cpu_are_applied_or_warned_and_the_kernel_serves_either_way() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = small_config(dir.path());
+    let csv = dir.path().join("in.csv");
+    let n = 2000;
+    write_csv(&csv, &samples(n, 0.0, 1e-3));
+    for (inst, extra) in [
+        ("t_e2e_rt_ok", vec!["--fifo", "10", "--cpu", "1"]),
+        ("t_e2e_rt_bad", vec!["--fifo", "0", "--cpu", "4095"]),
+    ] {
+        let mut args = vec!["kernel", "--instance", inst];
+        args.extend(extra.iter().copied());
+        let mut k = Proc::spawn(inst, &args, None);
+        k.wait_line("kernel: instance", T);
+        // Wait until the runner thread reported its scheduling (applied or warned).
+        let t0 = Instant::now();
+        let report = loop {
+            let text = k.stderr_text();
+            let rt: Vec<String> = text
+                .lines()
+                .filter(|l| l.starts_with("realtime:") || l.contains("warning: cannot"))
+                .map(String::from)
+                .collect();
+            if rt.len() >= 2 || t0.elapsed() > Duration::from_secs(20) {
+                break rt;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        eprintln!("REALTIME {inst} {extra:?}: {report:?}");
+        assert_eq!(report.len(), 2, "{report:?}");
+        // What the kernel says it got is what the OS shows for its runner thread.
+        let pid = k.pid();
+        let task = std::fs::read_dir(format!("/proc/{pid}/task"))
+            .unwrap()
+            .flatten()
+            .find(|t| {
+                std::fs::read_to_string(t.path().join("comm"))
+                    .map(|c| c.trim() == "kernel-runner")
+                    .unwrap_or(false)
+            })
+            .expect("kernel-runner thread")
+            .path();
+        let sched = std::fs::read_to_string(task.join("sched")).unwrap();
+        let policy_fifo = sched
+            .lines()
+            .any(|l| l.starts_with("policy") && l.trim_end().ends_with(" 1"));
+        let status = std::fs::read_to_string(task.join("status")).unwrap();
+        let cpus = status
+            .lines()
+            .find(|l| l.starts_with("Cpus_allowed_list"))
+            .unwrap()
+            .to_string();
+        let claims_fifo = report.iter().any(|l| l.contains("under SCHED_FIFO"));
+        let claims_pin = report.iter().any(|l| l.contains("pinned to CPU 1"));
+        assert_eq!(claims_fifo, policy_fifo, "{report:?} vs {sched}");
+        assert_eq!(
+            claims_pin,
+            cpus.trim_end().ends_with("\t1"),
+            "{report:?} vs {cpus}"
+        );
+        if inst == "t_e2e_rt_bad" {
+            // Priority 0 is invalid for SCHED_FIFO and CPU 4095 does not exist: both warn.
+            assert!(!claims_fifo && !claims_pin, "{report:?}");
+        }
+        let mut h = Proc::spawn(
+            "host",
+            &[
+                "host",
+                "--input",
+                csv.to_str().unwrap(),
+                "--pace",
+                "max",
+                "--config",
+                cfg.to_str().unwrap(),
+                "--instance",
+                inst,
+                "--quiet",
+            ],
+            None,
+        );
+        let st = h.wait(T);
+        assert!(st.success(), "{}", h.stderr_text());
+        let line = accounting(&h);
+        assert_eq!(num_after(&line, "consumed "), n as u64, "{line}");
+        k.term();
+        assert!(k.wait(Duration::from_secs(10)).success());
+    }
+}

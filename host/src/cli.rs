@@ -29,6 +29,7 @@ use crate::config_file::{self, Bha, ConfigFileError};
 use crate::host_cmd::{self, HostCmd};
 use crate::ipc::WaitStrategy;
 use crate::kernel_cmd::{self, KernelCmd};
+use crate::live::FlowControl;
 use crate::replay;
 use crate::run_cmd::{self, RunCmd};
 use crate::runner::Interpolation;
@@ -95,6 +96,29 @@ impl From<InterpChoice> for Interpolation {
             InterpChoice::Linear => Interpolation::Linear,
             InterpChoice::Hold => Interpolation::Hold,
         }
+    }
+}
+
+/// `--flow` of `drilltwin host`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FlowArg(pub FlowControl);
+
+impl std::str::FromStr for FlowArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "overwrite" {
+            return Ok(FlowArg(FlowControl::Overwrite));
+        }
+        s.strip_prefix("credit:")
+            .and_then(|n| n.parse::<usize>().ok())
+            .filter(|n| (1..=crate::ipc::SAMPLE_BUFFER / 2).contains(n))
+            .map(|window| FlowArg(FlowControl::Credit { window }))
+            .ok_or_else(|| {
+                format!(
+                    "bad --flow {s:?}: use credit:N with N in 1..={} or overwrite",
+                    crate::ipc::SAMPLE_BUFFER / 2
+                )
+            })
     }
 }
 
@@ -218,6 +242,19 @@ pub enum Command {
         /// No live line.
         #[arg(long)]
         quiet: bool,
+        /// WITS0 over TCP: send the Pason handshake / keep-alive frame `&&␍␊0111-9999␍␊!!␍␊`
+        /// on connect and every this many seconds (0: never). Pason EDRs send nothing without it;
+        /// other servers ignore it (item 0111 with the null value -9999).
+        #[arg(long, default_value_t = crate::sources::DEFAULT_KEEPALIVE_S)]
+        wits_keepalive: f64,
+        /// Flow control: `credit:N` (at most N samples unacknowledged, 1..=128; default
+        /// credit:64) or `overwrite` (never wait; overwritten samples are counted as dropped).
+        #[arg(long, default_value = "credit:64", hide = true)]
+        flow: FlowArg,
+        /// Testing aid: inject faults into the input ([`crate::faults`] spec, e.g.
+        /// `seed=1,drop=0.01,dup=0.01`).
+        #[arg(long, hide = true)]
+        inject_faults: Option<crate::faults::FaultSpec>,
     },
     /// Write a synthetic rig stream (truth twin + sensor noise) with the true downhole channels.
     Synth {
@@ -250,10 +287,12 @@ pub enum Command {
         /// In-process (Resampler + twin) instead of a kernel process.
         #[arg(long)]
         inproc: bool,
-        /// Between-sample input the recorded kernel used.
-        #[arg(long, value_enum, default_value = "linear")]
-        interp: InterpChoice,
-        /// Publish interval the recorded kernel used (default: from the configuration).
+        /// Between-sample input (default: the recorded kernel's, from the recording header;
+        /// linear for recordings without it).
+        #[arg(long, value_enum)]
+        interp: Option<InterpChoice>,
+        /// Publish interval in steps (default: the recorded kernel's; for recordings without
+        /// it, from the configuration).
         #[arg(long)]
         publish_every: Option<u32>,
     },
@@ -439,9 +478,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 std::process::id()
             );
             let r = kernel_cmd::run(&cmd, stop)?;
-            for w in &r.realtime_warnings {
-                eprintln!("warning: {w}");
-            }
             eprintln!("{}", kernel_cmd::summary_line(&r));
             Ok(())
         }
@@ -456,10 +492,24 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             wait,
             connect_timeout,
             quiet,
+            wits_keepalive,
+            flow,
+            inject_faults,
         } => {
             let (cfg, _) = load_compiled(config.as_deref())?;
             let stop = kernel_cmd::stop_flag()?;
-            let mut src = sources::open(&input, pace, rate_hz)?;
+            anyhow::ensure!(
+                wits_keepalive.is_finite() && wits_keepalive >= 0.0,
+                "--wits-keepalive {wits_keepalive} must be a number of seconds ≥ 0"
+            );
+            let link = sources::Wits0Link {
+                keepalive: (wits_keepalive > 0.0).then(|| Duration::from_secs_f64(wits_keepalive)),
+            };
+            let mut src = sources::open(&input, pace, rate_hz, link)?;
+            if let Some(spec) = inject_faults {
+                eprintln!("injecting faults: {spec:?}");
+                src = Box::new(crate::faults::FaultySource::new(src, spec));
+            }
             let cmd = HostCmd {
                 instance,
                 config: cfg,
@@ -469,12 +519,26 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 connect_timeout: (connect_timeout > 0.0)
                     .then(|| Duration::from_secs_f64(connect_timeout)),
                 live: !quiet,
+                flow: flow.0,
             };
             let s = host_cmd::run(&cmd, src.as_mut(), &mut |_| {}, stop)?;
             eprintln!("{}", s.accounting());
+            if s.report.unaccounted() != 0 {
+                anyhow::bail!(
+                    "{} samples unaccounted for (a bug): {}",
+                    s.report.unaccounted(),
+                    s.accounting()
+                );
+            }
+            if let Some(e) = &s.record_error {
+                anyhow::bail!(
+                    "the recording is incomplete ({e}); its whole records up to the failure are readable"
+                );
+            }
             if s.report.stopped {
                 eprintln!("stopped by signal");
-            } else if !s.all_accounted() {
+            } else if s.faults.is_none() && cmd.flow != FlowControl::Overwrite && !s.all_accounted()
+            {
                 anyhow::bail!("not every sample/estimate is accounted for");
             }
             Ok(())
@@ -533,7 +597,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             interp,
             publish_every,
         } => {
-            let r = replay::replay(&rec, inproc, interp.into(), publish_every)?;
+            let r = replay::replay(&rec, inproc, interp.map(Into::into), publish_every)?;
             println!("{}", r.summary());
             if !r.diff.identical() && r.caveats.is_empty() {
                 anyhow::bail!("replay differs although version and configuration match");

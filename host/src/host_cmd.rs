@@ -28,10 +28,14 @@ use drilltwin_shared::{Config, Health};
 
 use crate::ipc::{IpcOptions, WaitStrategy};
 use crate::kernel_cmd::encode_config;
-use crate::live::{HostEvent, HostHandler, HostOptions, HostReport, Pull, SampleSource};
-use crate::record::{Header, Record, Recorder};
+use crate::live::{
+    HostEvent, HostHandler, HostOptions, HostReport, Pull, RunnerInfo, SampleSource,
+};
+use crate::record::{Header, Record, Recorder, RunnerOptions};
+use crate::runner::Interpolation;
 use crate::sources::{CountedSource, SourceStats};
 use crate::timeseries::Row;
+use drilltwin_shared::wire::interp_code;
 
 /// Recorded event: the kernel was lost (`t_s` = host wall time since start).
 pub const EV_KERNEL_LOST: u32 = 1;
@@ -39,6 +43,22 @@ pub const EV_KERNEL_LOST: u32 = 1;
 pub const EV_RECONNECTED: u32 = 2;
 /// Recorded event: estimates were lost.
 pub const EV_ESTIMATE_GAP: u32 = 3;
+/// Recorded event: the kernel that serves the session after a reconnect runs with other runner
+/// options than the header's (the estimates after it follow those).
+pub const EV_RUNNER_CHANGED: u32 = 4;
+
+/// The recording form of the runner options a kernel reported.
+pub fn runner_options(r: &RunnerInfo) -> RunnerOptions {
+    RunnerOptions {
+        interp: match r.interpolation {
+            Some(Interpolation::Hold) => interp_code::HOLD as u8,
+            Some(Interpolation::Linear) => interp_code::LINEAR as u8,
+            None => interp_code::UNKNOWN as u8,
+        },
+        publish_every: r.publish_every,
+        max_gap_s_bits: r.max_gap_s_bits,
+    }
+}
 
 /// The tool version written into recordings.
 pub fn tool_version() -> String {
@@ -62,6 +82,8 @@ pub struct HostCmd {
     pub connect_timeout: Option<Duration>,
     /// Print the live line.
     pub live: bool,
+    /// Flow control towards the kernel.
+    pub flow: crate::live::FlowControl,
 }
 
 /// The result of one host run.
@@ -77,39 +99,66 @@ pub struct HostSummary {
     pub recorded: u64,
     /// Kernel losses seen, with the time from the last heartbeat to the notice.
     pub losses: Vec<Duration>,
+    /// The recording failed (disk full, …): the message. Records before it stay readable.
+    pub record_error: Option<String>,
+    /// Faults injected by a [`crate::faults::FaultySource`], if the source was wrapped in one.
+    pub faults: Option<crate::faults::FaultStats>,
 }
 
 impl HostSummary {
-    /// The final accounting line.
+    /// The final accounting line. At the source: `read = passed + rejected` (+ injected faults,
+    /// if any); after it: `sent = consumed + rejected by the kernel + dropped + not resent -
+    /// recounted + unacknowledged`, which [`HostReport::unaccounted`] checks.
     pub fn accounting(&self) -> String {
         let r = &self.report;
         let s = &self.source;
+        let faults = self
+            .faults
+            .map(|f| format!(" | {}", f.line()))
+            .unwrap_or_default();
         format!(
-            "samples: read {} | sent {} (+{} resent after reconnects) | consumed {} (by the serving kernel) | rejected {} (unparseable {}, non-finite time {}, backwards time {}) | dropped {} (seq gaps seen by the kernel) | unacknowledged {}; estimates: received {} | lost {} (seq gaps); kernel losses {} reconnects {}; {:.2} s wall, {:.0} samples/s",
+            "samples: read {} | rejected {} at the source (unparseable {}, non-finite time {}, backwards time {}) | waiting at the source {} (read, not due yet when the host stopped){faults} | sent {} (+{} resent after reconnects) | consumed {} (by the kernels, each sample once) | kernel rejected {} (NaN/inf time {}, time went back {}) | dropped {} (seq gaps seen by the kernel: overwritten in its input buffer) | not resent {} | recounted {} | unacknowledged {} (in flight at the end) | unaccounted {}; estimates: received {} | lost {} (seq gaps); kernel losses {} reconnects {}; credit stalls {} max in flight {}; {:.2} s wall, {:.0} samples/s",
             s.read,
-            r.published,
-            r.resent,
-            r.kernel_consumed,
             s.rejected(),
             s.rejected_parse,
             s.rejected_nonfinite_time,
             s.rejected_backwards_time,
+            {
+                // Admitted by the source but not taken by the next stage (the fault injector,
+                // or the host loop): a paced file holds its next sample until it is due.
+                let taken = self.faults.map_or(r.published, |f| f.pulled);
+                s.read.saturating_sub(s.rejected() + taken)
+            },
+            r.published,
+            r.resent,
+            r.kernel_consumed,
+            r.kernel_rejected(),
+            r.kernel_rejected_nonfinite_time,
+            r.kernel_rejected_backwards_time,
             r.kernel_dropped,
-            r.published.saturating_sub(r.kernel_ack),
+            r.not_resent,
+            r.recounted,
+            r.unacknowledged(),
+            r.unaccounted(),
             r.estimates,
             r.estimates_lost,
             r.kernel_losses,
             r.reconnects,
+            r.credit_stalls,
+            r.max_in_flight,
             self.wall_s,
             r.published as f64 / self.wall_s.max(1e-9),
         )
     }
 
-    /// True if every sample sent was consumed and no estimate was lost.
+    /// True if every sample sent was consumed (or rejected by the kernel for its time stamp),
+    /// none is unaccounted and no estimate was lost.
     pub fn all_accounted(&self) -> bool {
         let r = &self.report;
-        r.kernel_ack == r.published
+        r.acknowledged == r.published
             && r.kernel_dropped == 0
+            && r.not_resent == 0
+            && r.unaccounted() == 0
             && r.estimates_lost == 0
             && self.source.passed == r.published
     }
@@ -118,13 +167,33 @@ impl HostSummary {
 type Shared<T> = Rc<RefCell<T>>;
 
 struct Rec {
+    /// The file, until the header is written (when a kernel reports its runner options).
+    file: Option<File>,
+    header: Header,
+    runner: Option<RunnerOptions>,
     w: Option<Recorder>,
     records: u64,
     error: Option<String>,
 }
 
 impl Rec {
+    /// Write the header (with `runner`) if not done yet.
+    fn open(&mut self, runner: Option<RunnerOptions>) {
+        if let Some(f) = self.file.take() {
+            self.runner = runner;
+            let h = self.header.clone().with_runner(runner);
+            match Recorder::from_file(f, &h) {
+                Ok(w) => self.w = Some(w),
+                Err(e) => {
+                    eprintln!("recording stopped: {e}");
+                    self.error = Some(e.to_string());
+                }
+            }
+        }
+    }
+
     fn put(&mut self, r: &Record) {
+        self.open(None);
         if let Some(w) = self.w.as_mut() {
             match w.write(r) {
                 Ok(()) => self.records += 1,
@@ -236,9 +305,16 @@ impl HostHandler for Out<'_> {
         let t = self.t0.elapsed().as_secs_f64();
         let nl = if self.live == Some(true) { "\n" } else { "" };
         match ev {
-            HostEvent::Connected { kernel_instance } => {
+            HostEvent::Connected {
+                kernel_instance,
+                runner,
+            } => {
                 self.kernel = "ok";
-                eprintln!("{nl}connected to kernel {kernel_instance:016x}");
+                eprintln!(
+                    "{nl}connected to kernel {kernel_instance:016x} (interpolation {:?}, publish every {} steps)",
+                    runner.interpolation, runner.publish_every
+                );
+                self.rec.borrow_mut().open(Some(runner_options(runner)));
             }
             HostEvent::KernelLost { silent_for } => {
                 self.kernel = "LOST";
@@ -264,15 +340,27 @@ impl HostHandler for Out<'_> {
             HostEvent::Reconnected {
                 kernel_instance,
                 resent,
+                runner,
             } => {
                 self.kernel = "ok";
                 eprintln!(
                     "{nl}reconnected to kernel {kernel_instance:016x}; resent {resent} unacknowledged samples"
                 );
-                self.rec.borrow_mut().put(&Record::Event {
+                let mut rec = self.rec.borrow_mut();
+                rec.put(&Record::Event {
                     t_s: t,
                     code: EV_RECONNECTED,
                 });
+                let opts = runner_options(runner);
+                if rec.runner != Some(opts) {
+                    eprintln!(
+                        "{nl}warning: this kernel runs with other options than the recording's header: {opts:?}"
+                    );
+                    rec.put(&Record::Event {
+                        t_s: t,
+                        code: EV_RUNNER_CHANGED,
+                    });
+                }
             }
             HostEvent::EstimateGap { expected, got } => {
                 eprintln!(
@@ -297,13 +385,16 @@ pub fn run(
 ) -> anyhow::Result<HostSummary> {
     let blob = encode_config(&cmd.config)?;
     let rec = Rc::new(RefCell::new(Rec {
-        w: match &cmd.record {
+        file: match &cmd.record {
             Some(p) => Some(
-                Recorder::create(p, &Header::new(tool_version(), blob.clone()))
+                File::create(p)
                     .with_context(|| format!("cannot create recording {}", p.display()))?,
             ),
             None => None,
         },
+        header: Header::new(tool_version(), blob.clone()),
+        runner: None,
+        w: None,
         records: 0,
         error: None,
     }));
@@ -327,7 +418,8 @@ pub fn run(
     };
     let opts = HostOptions::new(cmd.instance.clone(), blob)
         .ipc(IpcOptions::new(cmd.instance.clone()).wait(cmd.wait))
-        .connect_timeout(cmd.connect_timeout);
+        .connect_timeout(cmd.connect_timeout)
+        .flow(cmd.flow);
     let mut src = RecSource {
         inner: source,
         rec: rec.clone(),
@@ -351,8 +443,15 @@ pub fn run(
     let losses = std::mem::take(&mut out.losses);
     drop(out);
     let mut rec = rec.borrow_mut();
-    if let Some(w) = rec.w.take() {
-        w.finish().context("cannot finish the recording")?;
+    // No kernel ever served the session: a header without runner options.
+    rec.open(None);
+    if let Some(w) = rec.w.take()
+        && let Err(e) = w.finish()
+    {
+        // Reported (and in the summary), not fatal: the accounting still matters, and every
+        // whole record before the failure stays readable.
+        eprintln!("recording: cannot finish: {e}");
+        rec.error.get_or_insert(e.to_string());
     }
     let report = result?;
     Ok(HostSummary {
@@ -361,5 +460,7 @@ pub fn run(
         wall_s,
         recorded: rec.records,
         losses,
+        record_error: rec.error.clone(),
+        faults: src.inner.faults(),
     })
 }

@@ -114,8 +114,7 @@ pub fn run(cmd: &KernelCmd, stop: &'static AtomicBool) -> anyhow::Result<KernelR
         .interpolation(cmd.interpolation)
         .max_gap_s(cmd.max_gap_s);
     opts.publish_override = cmd.publish_every;
-    opts.cpu = cmd.cpu;
-    opts.fifo_priority = cmd.fifo;
+    let (cpu, fifo) = (cmd.cpu, cmd.fifo);
     let locked = cmd.locked.clone();
     let handle = std::thread::Builder::new()
         .name("kernel-runner".into())
@@ -140,13 +139,61 @@ pub fn run(cmd: &KernelCmd, stop: &'static AtomicBool) -> anyhow::Result<KernelR
                 );
                 Ok(Box::new(st))
             };
-            run_kernel(&opts, &mut factory, stop)
+            // Pin / prioritise this (the runner) thread here rather than in run_kernel, so the
+            // outcome is reported at start, not only in the final report.
+            let warnings = realtime_at_start(cpu, fifo);
+            let mut r = run_kernel(&opts, &mut factory, stop)?;
+            r.realtime_warnings = warnings;
+            Ok::<_, crate::runner::RunnerError>(r)
         })
         .context("cannot start the kernel thread")?;
     let report = handle
         .join()
         .map_err(|_| anyhow::anyhow!("kernel thread panicked"))??;
     Ok(report)
+}
+
+/// Apply `--cpu` / `--fifo` to the calling thread and print what is in effect (checked with
+/// `sched_getaffinity` / `sched_getscheduler`) or the warning; the kernel continues either way.
+pub fn realtime_at_start(cpu: Option<usize>, fifo: Option<i32>) -> Vec<String> {
+    let warnings = crate::runner::apply_realtime(cpu, fifo);
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    if let Some(c) = cpu
+        && !warnings.iter().any(|w| w.contains("pin"))
+    {
+        // SAFETY: a zeroed cpu_set_t is valid; sched_getaffinity fills it for this thread.
+        let only = unsafe {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) == 0
+                && libc::CPU_ISSET(c, &set)
+                && libc::CPU_COUNT(&set) == 1
+        };
+        eprintln!(
+            "realtime: runner thread pinned to CPU {c}{}",
+            if only {
+                ""
+            } else {
+                " (NOT confirmed by sched_getaffinity)"
+            }
+        );
+    }
+    if let Some(p) = fifo
+        && !warnings.iter().any(|w| w.contains("SCHED_FIFO"))
+    {
+        // SAFETY: plain syscall on the calling thread.
+        let policy = unsafe { libc::sched_getscheduler(0) };
+        eprintln!(
+            "realtime: runner thread under SCHED_FIFO priority {p}{}",
+            if policy == libc::SCHED_FIFO {
+                ""
+            } else {
+                " (NOT confirmed by sched_getscheduler)"
+            }
+        );
+    }
+    warnings
 }
 
 /// A one-line summary of a kernel report.

@@ -44,7 +44,21 @@ fn capture(r: impl std::io::Read + Send + 'static, echo: Option<String>) -> Line
 impl Proc {
     /// Spawn `drilltwin <args>` with optional stdin file.
     pub fn spawn(name: &str, args: &[&str], stdin: Option<&Path>) -> Proc {
+        Self::spawn_with(name, args, stdin, false)
+    }
+
+    /// Spawn `drilltwin <args>` as the leader of its own process group (so that a signal to the
+    /// group, like a terminal's Ctrl-C, reaches it and its children but not the test).
+    pub fn spawn_group(name: &str, args: &[&str]) -> Proc {
+        Self::spawn_with(name, args, None, true)
+    }
+
+    fn spawn_with(name: &str, args: &[&str], stdin: Option<&Path>, group: bool) -> Proc {
         let mut cmd = Command::new(BIN);
+        if group {
+            use std::os::unix::process::CommandExt;
+            cmd.process_group(0);
+        }
         cmd.args(args)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
@@ -78,8 +92,27 @@ impl Proc {
 
     /// Send SIGTERM.
     pub fn term(&self) {
+        self.signal(SIGTERM);
+    }
+
+    /// Send `sig` to the child.
+    pub fn signal(&self, sig: i32) {
         // SAFETY: kill(2) on our own child.
-        unsafe { libc_kill(self.pid() as i32, 15) };
+        assert_eq!(
+            unsafe { libc_kill(self.pid() as i32, sig) },
+            0,
+            "kill {sig}"
+        );
+    }
+
+    /// Send `sig` to the child's process group (it must have been spawned with `spawn_group`).
+    pub fn signal_group(&self, sig: i32) {
+        // SAFETY: kill(2) on the process group our child leads.
+        assert_eq!(
+            unsafe { libc_kill(-(self.pid() as i32), sig) },
+            0,
+            "kill -{sig}"
+        );
     }
 
     /// Wait for exit, at most `timeout` (then kill and panic).
@@ -147,6 +180,176 @@ pub fn wait_line(l: &Lines, pat: &str, timeout: Duration) -> Option<(Instant, St
 unsafe extern "C" {
     #[link_name = "kill"]
     fn libc_kill(pid: i32, sig: i32) -> i32;
+}
+
+pub const SIGINT: i32 = 2;
+pub const SIGKILL: i32 = 9;
+pub const SIGTERM: i32 = 15;
+pub const SIGCONT: i32 = 18;
+pub const SIGSTOP: i32 = 19;
+
+/// Does a process with this pid exist (kill(pid, 0))?
+pub fn pid_alive(pid: i32) -> bool {
+    // SAFETY: signal 0 only checks for existence.
+    unsafe { libc_kill(pid, 0) == 0 }
+}
+
+/// The accounting line of `drilltwin host` / `run`, parsed.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Acc {
+    pub read: u64,
+    pub src_rejected: u64,
+    pub src_waiting: u64,
+    pub held_back: u64,
+    pub pulled: u64,
+    pub passed: u64,
+    pub inj_drop: u64,
+    pub inj_dup: u64,
+    pub sent: u64,
+    pub resent: u64,
+    pub consumed: u64,
+    pub k_rejected: u64,
+    pub k_rej_nan: u64,
+    pub k_rej_back: u64,
+    pub dropped: u64,
+    pub not_resent: u64,
+    pub recounted: u64,
+    pub unacked: u64,
+    pub unaccounted: i64,
+    pub est: u64,
+    pub est_lost: u64,
+    pub losses: u64,
+    pub reconnects: u64,
+    pub stalls: u64,
+    pub max_in_flight: u64,
+}
+
+impl Acc {
+    /// Parse the line (the one starting with `samples: read`).
+    pub fn parse(line: &str) -> Acc {
+        let faults = line.contains("injected faults");
+        let unacc = {
+            let i = line.find("unaccounted ").expect("unaccounted");
+            line[i + 12..]
+                .chars()
+                .take_while(|c| c.is_ascii_digit() || *c == '-')
+                .collect::<String>()
+                .parse()
+                .unwrap()
+        };
+        Acc {
+            read: num_after(line, "read "),
+            src_rejected: num_after(line, "rejected "),
+            src_waiting: num_after(line, "waiting at the source "),
+            held_back: if faults {
+                num_after(line, "held back ")
+            } else {
+                0
+            },
+            pulled: if faults {
+                num_after(line, "pulled ")
+            } else {
+                0
+            },
+            passed: if faults {
+                num_after(line, "passed ")
+            } else {
+                0
+            },
+            inj_drop: if faults { num_after(line, "(drop ") } else { 0 },
+            inj_dup: if faults { num_after(line, "dup ") } else { 0 },
+            sent: num_after(line, "sent "),
+            resent: num_after(line, "(+"),
+            consumed: num_after(line, "consumed "),
+            k_rejected: num_after(line, "kernel rejected "),
+            k_rej_nan: num_after(line, "NaN/inf time "),
+            k_rej_back: num_after(line, "time went back "),
+            dropped: num_after(line, "| dropped "),
+            not_resent: num_after(line, "not resent "),
+            recounted: num_after(line, "recounted "),
+            unacked: num_after(line, "unacknowledged "),
+            unaccounted: unacc,
+            est: num_after(line, "received "),
+            est_lost: num_after(line, "lost "),
+            losses: num_after(line, "kernel losses "),
+            reconnects: num_after(line, "reconnects "),
+            stalls: num_after(line, "credit stalls "),
+            max_in_flight: num_after(line, "max in flight "),
+        }
+    }
+
+    /// Every sample in a named bucket: at the source, through the fault injector, and after
+    /// the host sent it. Panics (with the line) otherwise.
+    pub fn assert_closed(&self, line: &str) {
+        if self.pulled > 0 || line.contains("injected faults") {
+            assert_eq!(
+                self.read,
+                self.pulled + self.src_rejected + self.src_waiting,
+                "source: {line}"
+            );
+            assert_eq!(
+                self.pulled - self.inj_drop + self.inj_dup,
+                self.passed + self.held_back,
+                "injector: {line}"
+            );
+            assert_eq!(self.passed, self.sent, "host: {line}");
+        } else {
+            assert_eq!(
+                self.read,
+                self.sent + self.src_rejected + self.src_waiting,
+                "source: {line}"
+            );
+        }
+        assert_eq!(self.k_rejected, self.k_rej_nan + self.k_rej_back, "{line}");
+        assert_eq!(
+            self.sent as i64,
+            (self.consumed + self.k_rejected + self.dropped + self.not_resent + self.unacked)
+                as i64
+                - self.recounted as i64,
+            "kernel side: {line}"
+        );
+        assert_eq!(self.unaccounted, 0, "{line}");
+    }
+
+    /// The markdown table header matching [`Acc::row`].
+    pub fn header() -> &'static str {
+        "| case | read | src rej / waiting | injected drop / dup | sent | resent | consumed | kernel rej (NaN / back) | dropped | not resent | recounted | unacked | unaccounted | est recv | est lost | losses / reconnects |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    }
+
+    /// One markdown table row.
+    pub fn row(&self, case: &str) -> String {
+        format!(
+            "| {case} | {} | {} / {} | {} / {} | {} | {} | {} | {} ({} / {}) | {} | {} | {} | {} | {} | {} | {} | {} / {} |",
+            self.read,
+            self.src_rejected,
+            self.src_waiting,
+            self.inj_drop,
+            self.inj_dup,
+            self.sent,
+            self.resent,
+            self.consumed,
+            self.k_rejected,
+            self.k_rej_nan,
+            self.k_rej_back,
+            self.dropped,
+            self.not_resent,
+            self.recounted,
+            self.unacked,
+            self.unaccounted,
+            self.est,
+            self.est_lost,
+            self.losses,
+            self.reconnects
+        )
+    }
+}
+
+/// The accounting line in `text`.
+pub fn accounting_line(text: &str) -> String {
+    text.lines()
+        .find(|l| l.starts_with("samples: read"))
+        .unwrap_or_else(|| panic!("no accounting line:\n{text}"))
+        .to_string()
 }
 
 impl Drop for Proc {
