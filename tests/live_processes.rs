@@ -491,3 +491,84 @@ fn fifo_and_cpu_are_applied_or_warned_and_the_kernel_serves_either_way() {
         assert!(k.wait(Duration::from_secs(10)).success());
     }
 }
+
+#[test]
+fn a_recording_replays_bit_identically_with_the_kernel_options_it_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = small_config(dir.path());
+    let csv = dir.path().join("in.csv");
+    // 2.5 ms apart on the 1 ms grid: hold and linear differ between samples.
+    write_csv(&csv, &samples(2000, 0.0, 2.5e-3));
+    let inst = "t_e2e_rec_opts";
+    let k = Proc::spawn(
+        "kernel",
+        &[
+            "kernel",
+            "--instance",
+            inst,
+            "--interp",
+            "hold",
+            "--publish-every",
+            "3",
+        ],
+        None,
+    );
+    let rec = dir.path().join("r.rec");
+    let mut h = Proc::spawn(
+        "host",
+        &[
+            "host",
+            "--input",
+            csv.to_str().unwrap(),
+            "--pace",
+            "max",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--instance",
+            inst,
+            "--record",
+            rec.to_str().unwrap(),
+            "--quiet",
+        ],
+        None,
+    );
+    assert!(h.wait(T).success(), "{}", h.stderr_text());
+    k.term();
+    let r = replay::read(&rec).unwrap();
+    let runner = r.header.runner.expect("runner options in the header");
+    assert_eq!((runner.interp, runner.publish_every), (1, 3));
+    assert_eq!(r.header.version, drilltwin_host::record::FORMAT_VERSION);
+    // Neither replay is told the options, both reproduce the recording bit for bit.
+    for (name, extra) in [
+        ("replay-inproc", vec!["--inproc"]),
+        ("replay-kernel", vec![]),
+    ] {
+        let mut args = vec!["replay", rec.to_str().unwrap()];
+        args.extend(extra);
+        let mut p = Proc::spawn(name, &args, None);
+        assert!(p.wait(T).success(), "{}", p.stderr_text());
+        assert!(
+            p.stdout_text().contains("bit-identical"),
+            "{}",
+            p.stdout_text()
+        );
+    }
+    // Overriding them is allowed, differs, and says why.
+    let mut p = Proc::spawn(
+        "replay-override",
+        &[
+            "replay",
+            rec.to_str().unwrap(),
+            "--inproc",
+            "--interp",
+            "linear",
+        ],
+        None,
+    );
+    assert!(p.wait(T).success(), "{}", p.stderr_text());
+    let out = p.stdout_text();
+    assert!(
+        out.contains("differ") && out.contains("overrides the recorded kernel's Hold"),
+        "{out}"
+    );
+}
