@@ -16,6 +16,8 @@
 //! | 4 | CRC32 of the header bytes after the magic, up to and including the previous field |
 //!
 //! Version 1 files (no runner options) are still read; their [`Header::runner`] is `None`.
+//! The wait strategy (busy-poll, spin-then-block) is not recorded: it changes when estimates
+//! arrive, never their values.
 //!
 //! Then records, each `[u32 length][u32 CRC32 of payload][payload]`, payload = postcard of
 //! [`Record`].
