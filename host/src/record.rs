@@ -38,8 +38,8 @@ use thiserror::Error;
 
 /// The first 8 bytes of every recording.
 pub const MAGIC: [u8; 8] = *b"DTWINREC";
-/// The format version this build writes and reads.
-pub const FORMAT_VERSION: u16 = 1;
+/// The format version this build writes and reads (2: `Estimate` v2 with the estimator fields).
+pub const FORMAT_VERSION: u16 = 2;
 /// Default limit on a record's payload length, bytes (1 MiB).
 pub const DEFAULT_MAX_RECORD_LEN: u32 = 1 << 20;
 /// Limit on the header's config blob, bytes (16 MiB).
@@ -788,7 +788,7 @@ mod tests {
             health: Health((i as u32) & 0x7ff),
             sweeps: (i % 50) as u32,
             stuck: i.is_multiple_of(3) as u8,
-            _pad: [0; 7],
+            ..Estimate::default()
         }
     }
 
@@ -966,7 +966,7 @@ mod tests {
             RecordReader::new(&b[..]),
             Err(RecordError::UnsupportedVersion {
                 found: 9,
-                supported: 1
+                supported: FORMAT_VERSION
             })
         ));
         // A config byte changed: CRC catches it.

@@ -49,6 +49,20 @@ pub struct Row {
     pub bit_twist_rad: f64,
     /// Stick–slip severity over the sliding window.
     pub severity: f64,
+    /// Surface-torque innovation (measured − twin) used this step, kN·m (docs/estimation.md).
+    pub torque_innovation_knm: f64,
+    /// Estimate quality: torque innovation RMS over the innovation window, kN·m.
+    pub torque_innovation_rms_knm: f64,
+    /// Hook-load innovation (measured − twin), low-passed, kN.
+    pub hookload_innovation_kn: f64,
+    /// Observer top-speed correction (twin top − measured surface speed), rpm.
+    pub speed_correction_rpm: f64,
+    /// Adapted friction scale on μ_c and μ_s (ratio).
+    pub friction_scale_ratio: f64,
+    /// Adapted WOB offset, kN.
+    pub wob_offset_kn: f64,
+    /// Estimator state bits (`drilltwin_shared::EstimatorFlags`).
+    pub estimator_flags: u8,
 }
 
 impl Row {
@@ -74,6 +88,13 @@ impl Row {
             max_contact_depth_m: e.max_contact_depth_m,
             bit_twist_rad: e.bit_twist_rad,
             severity: e.severity,
+            torque_innovation_knm: nm_to_knm(e.torque_innovation_nm),
+            torque_innovation_rms_knm: nm_to_knm(e.torque_innovation_rms_nm),
+            hookload_innovation_kn: n_to_kn(e.hook_load_innovation_n),
+            speed_correction_rpm: rad_s_to_rpm(e.speed_correction_rad_s),
+            friction_scale_ratio: e.friction_scale,
+            wob_offset_kn: n_to_kn(e.wob_offset_n),
+            estimator_flags: e.estimator,
         }
     }
 }

@@ -6,8 +6,8 @@
 //! except every `SLOTS`-th step, when min/max are rescanned (O(SLOTS)). The mean is floored at
 //! [`MEAN_FLOOR_RAD_S`] so that a stalled bit gives a finite number.
 //!
-//! The online correction of the twin from measured surface torque and hook load (a later issue)
-//! will live here as well.
+//! The online correction of the twin from measured surface torque and hook load is in
+//! [`crate::observer`].
 
 /// Ring size of the severity window.
 pub const SLOTS: usize = 256;

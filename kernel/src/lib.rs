@@ -20,7 +20,10 @@
 //! * [`newmark`] — integration constants, predictor and update (§7).
 //! * [`model`] and [`mesh`] — validated configuration → SI section properties on the fixed mesh
 //!   (§1, §9); [`element`] — the element matrices (§1.2, §2).
-//! * [`estimator`] — severity window (and, later, the online correction).
+//! * [`estimator`] — severity window.
+//! * [`observer`] — the online correction from measured surface torque and hook load: an
+//!   impedance-matched output-injection observer at the top and bounded parameter adaptation
+//!   (docs/estimation.md).
 //!
 //! Configuration and wire types come from `drilltwin-shared`; the kernel never sees a unit other
 //! than SI after [`model`].
@@ -38,6 +41,7 @@ pub mod estimator;
 pub mod mesh;
 pub mod model;
 pub mod newmark;
+pub mod observer;
 pub mod solver;
 pub mod tool;
 pub mod twin;

@@ -25,6 +25,7 @@ use crate::element;
 use crate::estimator::Severity;
 use crate::model::Model;
 use crate::newmark::Newmark;
+use crate::observer::{self, Observer};
 use crate::solver::{Blocks, Chain, Factor, M4, V4, thomas};
 
 /// Newmark state of a scalar DOF group.
@@ -224,6 +225,11 @@ pub struct Twin<const N: usize> {
     last_good: SurfaceInput,
     tool_on_since: Option<f64>,
     severity: Severity,
+    /// The online estimator (docs/estimation.md) and the configured μ_c, μ_s it scales.
+    observer: Observer,
+    mu_nominal: (f64, f64),
+    /// Buoyed weight of the string G_b, N (the estimator's static axial balance).
+    buoyed_weight: f64,
     estimate: Estimate,
 }
 
@@ -288,10 +294,19 @@ impl<const N: usize> Twin<N> {
             last_good: zero_input,
             tool_on_since: None,
             severity: Severity::new(cfg.sim.severity_window_s, cfg.sim.dt_s),
+            observer: Observer::new(observer::Params::new(
+                &cfg.estimator,
+                model.elem[0].gj,
+                model.elem[0].rho_j,
+                cfg.sim.dt_s,
+            )),
+            mu_nominal: (model.bit.mu_c, model.bit.mu_s),
+            buoyed_weight: 0.0,
             estimate: Estimate::default(),
             model,
         };
         twin.lateral_live = twin.sys.any_ecc;
+        twin.buoyed_weight = twin.sys.top_gravity + twin.sys.gravity.iter().sum::<f64>();
         twin.calibrate_bit();
         let (omega, wob) = match cfg.sim.initial {
             Initial::Rest => (0.0, twin.model.wob),
@@ -505,8 +520,34 @@ impl<const N: usize> Twin<N> {
         let good = self.last_good;
         let nm = self.nm;
 
+        // Estimator (docs/estimation.md): innovations against the previous step's outputs, then
+        // the top-speed correction, the friction scale and the WOB offset for this step.
+        let (mut omega_new, mut w0) = (good.surface_speed_rad_s, good.wob_setpoint_n);
+        if self.observer.enabled() {
+            let torque = (!health.has(Health::HELD_TORQUE)).then_some(good.surface_torque_nm);
+            let hook = (!health.has(Health::HELD_HOOK_LOAD)).then_some(good.hook_load_n);
+            let nominal = crate::bit::BitLaw {
+                mu_c: self.mu_nominal.0,
+                mu_s: self.mu_nominal.1,
+                ..self.model.bit
+            };
+            self.observer.update(
+                torque,
+                hook,
+                self.estimate.surface_torque_nm,
+                self.estimate.hook_load_n,
+                self.buoyed_weight,
+                nominal.slip_torque(w0, omega_new),
+                w0,
+            );
+            let s = self.observer.friction_scale();
+            self.model.bit.mu_c = self.mu_nominal.0 * s;
+            self.model.bit.mu_s = self.mu_nominal.1 * s;
+            omega_new += self.observer.speed_correction();
+            w0 = (w0 + self.observer.wob_offset()).max(0.0);
+        }
+
         // Top drive: piecewise-constant speed per step; absolute node speeds stay continuous.
-        let omega_new = good.surface_speed_rad_s;
         let d_omega = omega_new - self.omega;
         if d_omega != 0.0 {
             for v in self.to.v.iter_mut() {
@@ -519,7 +560,6 @@ impl<const N: usize> Twin<N> {
         self.theta_top = wrap_angle(self.theta_top + omega_new * nm.dt);
 
         // Boundary loads of this step.
-        let w0 = good.wob_setpoint_n;
         let harmonic = self.model.wob_amplitude * libm::sin(self.model.bit_factor * self.theta_top);
         self.loads = StepLoads {
             omega: omega_new,
@@ -579,6 +619,7 @@ impl<const N: usize> Twin<N> {
             );
             self.set_static_state(omega_new, w0);
             self.severity.reset();
+            self.observer.reset_injection();
             self.refresh_lateral();
         }
         self.estimate = self.make_estimate(good.time_s, sweeps, residual, health);
@@ -895,7 +936,7 @@ impl<const N: usize> Twin<N> {
         }
         let bit_speed = omega + self.to.v[b];
         self.severity.push(bit_speed);
-        Estimate {
+        let mut est = Estimate {
             time_s: self.time,
             input_time_s: input_time,
             surface_speed_rad_s: omega,
@@ -916,8 +957,10 @@ impl<const N: usize> Twin<N> {
             health,
             sweeps,
             stuck: self.stuck as u8,
-            _pad: [0; 7],
-        }
+            ..Estimate::default()
+        };
+        self.observer.fill(&mut est);
+        est
     }
 
     /// State of node `i` (0 = top free node, N − 1 = bit); `None` past the end.

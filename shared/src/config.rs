@@ -44,6 +44,9 @@ pub struct Config {
     pub sim: Sim,
     /// Plausibility limits for surface input (values outside are rejected and held).
     pub input: InputLimits,
+    /// Online correction of the twin from measured surface torque and hook load
+    /// (docs/estimation.md).
+    pub estimator: EstimatorConfig,
 }
 
 /// Mud and hole.
@@ -554,6 +557,73 @@ impl Default for InputLimits {
     }
 }
 
+/// The online estimator (kernel `observer`, docs/estimation.md): an impedance-matched coupling of
+/// the twin's top to the measured surface speed and torque, plus slow, bounded adaptation of the
+/// bit–rock friction scale (from the torque innovation) and of a WOB offset (from the hook-load
+/// innovation). It uses only channels marked valid; with the torque and hook-load channels
+/// absent it leaves the open-loop twin bit-identical.
+///
+/// Defaults: the time constants are physical (independent of `sim.dt_s`) and were chosen against
+/// the paper's case (torsional f1 ≈ 0.104 Hz, stick–slip period ≈ 9.7 s, torsional travel time
+/// to the bit ≈ 1.7 s) and calibrated with `drilltwin evaluate --seed 1000` (calibration seeds,
+/// disjoint from the evaluation seeds of docs/estimation.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EstimatorConfig {
+    /// Run the correction (true) or the open-loop twin (false).
+    pub enabled: bool,
+    /// Scale on the coupling impedance Z = √(GJ·ρJ) of the top element's section (1 = matched:
+    /// the twin's up-going wave is absorbed instead of reflected).
+    pub impedance_scale: f64,
+    /// Time constant of the top-speed correction δ → e/Z, s (low-passes torque noise; the
+    /// coupling is matched below ≈ 1/(2π·τ)).
+    pub injection_time_constant_s: f64,
+    /// Saturation of the top-speed correction |δ|, rpm.
+    pub max_speed_correction_rpm: f64,
+    /// Time constant of the weak angle restore that keeps the twin's mean top speed equal to the
+    /// measured one, s (≫ the stick–slip period).
+    pub angle_restore_time_s: f64,
+    /// Window of the innovation statistics (low-pass mean and RMS), s (≈ one stick–slip period).
+    pub innovation_window_s: f64,
+    /// Estimate-quality threshold on the torque innovation RMS, kN·m (flag above it).
+    pub quality_threshold_knm: f64,
+    /// A torque innovation larger than this is implausible and not used, kN·m.
+    pub max_torque_innovation_knm: f64,
+    /// Friction-scale adaptation time constant, s (0 = no adaptation).
+    pub friction_time_constant_s: f64,
+    /// Lower bound of the friction scale on μ_c and μ_s.
+    pub friction_scale_min: f64,
+    /// Upper bound of the friction scale on μ_c and μ_s.
+    pub friction_scale_max: f64,
+    /// WOB-offset adaptation time constant, s (0 = no adaptation).
+    pub wob_time_constant_s: f64,
+    /// Bound on |WOB offset|, kN.
+    pub max_wob_offset_kn: f64,
+    /// A hook-load innovation larger than this is implausible and not used, kN.
+    pub max_hook_innovation_kn: f64,
+}
+
+impl Default for EstimatorConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            impedance_scale: 1.0,
+            injection_time_constant_s: 0.05,
+            max_speed_correction_rpm: 60.0,
+            angle_restore_time_s: 60.0,
+            innovation_window_s: 10.0,
+            quality_threshold_knm: 1.0,
+            max_torque_innovation_knm: 30.0,
+            friction_time_constant_s: 60.0,
+            friction_scale_min: 0.5,
+            friction_scale_max: 2.0,
+            wob_time_constant_s: 10.0,
+            max_wob_offset_kn: 50.0,
+            max_hook_innovation_kn: 300.0,
+        }
+    }
+}
+
 /// A configuration error: which key, which value, what was allowed. Each invalid setting has its
 /// own variant so that callers (and tests) can tell them apart.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -1022,6 +1092,86 @@ impl Config {
             1.0e4,
         )?;
         check(k("input.max_hook_load_kn"), l.max_hook_load_kn, 1.0, 1.0e6)?;
+
+        let x = &self.estimator;
+        check(
+            k("estimator.impedance_scale"),
+            x.impedance_scale,
+            0.01,
+            100.0,
+        )?;
+        check(
+            k("estimator.injection_time_constant_s"),
+            x.injection_time_constant_s,
+            1.0e-3,
+            100.0,
+        )?;
+        check(
+            k("estimator.max_speed_correction_rpm"),
+            x.max_speed_correction_rpm,
+            0.0,
+            self.input.max_surface_rpm,
+        )?;
+        check(
+            k("estimator.angle_restore_time_s"),
+            x.angle_restore_time_s,
+            1.0,
+            1.0e6,
+        )?;
+        check(
+            k("estimator.innovation_window_s"),
+            x.innovation_window_s,
+            0.01,
+            3600.0,
+        )?;
+        check(
+            k("estimator.quality_threshold_knm"),
+            x.quality_threshold_knm,
+            TINY,
+            1.0e4,
+        )?;
+        check(
+            k("estimator.max_torque_innovation_knm"),
+            x.max_torque_innovation_knm,
+            TINY,
+            1.0e4,
+        )?;
+        check(
+            k("estimator.friction_time_constant_s"),
+            x.friction_time_constant_s,
+            0.0,
+            1.0e6,
+        )?;
+        check(
+            k("estimator.friction_scale_min"),
+            x.friction_scale_min,
+            0.01,
+            1.0,
+        )?;
+        check(
+            k("estimator.friction_scale_max"),
+            x.friction_scale_max,
+            1.0,
+            100.0,
+        )?;
+        check(
+            k("estimator.wob_time_constant_s"),
+            x.wob_time_constant_s,
+            0.0,
+            1.0e6,
+        )?;
+        check(
+            k("estimator.max_wob_offset_kn"),
+            x.max_wob_offset_kn,
+            0.0,
+            self.input.max_wob_kn,
+        )?;
+        check(
+            k("estimator.max_hook_innovation_kn"),
+            x.max_hook_innovation_kn,
+            TINY,
+            1.0e6,
+        )?;
         Ok(())
     }
 
@@ -1109,6 +1259,18 @@ mod tests {
             c.validate(),
             Err(ConfigError::TooFewElements { .. })
         ));
+
+        let mut c = Config::default();
+        c.estimator.friction_scale_max = 0.5;
+        assert!(
+            matches!(c.validate(), Err(ConfigError::OutOfRange { key, value, min, max }) if key.path == "estimator.friction_scale_max" && value == 0.5 && min == 1.0 && max == 100.0)
+        );
+
+        let mut c = Config::default();
+        c.estimator.injection_time_constant_s = 0.0;
+        assert!(
+            matches!(c.validate(), Err(ConfigError::OutOfRange { key, .. }) if key.path == "estimator.injection_time_constant_s")
+        );
 
         let mut c = Config::default();
         c.string.sections[3].length_m = -1.0;

@@ -62,9 +62,9 @@ pub struct SurfaceInput {
     pub surface_speed_rad_s: f64,
     /// WOB set-point W0, N.
     pub wob_setpoint_n: f64,
-    /// Measured surface torque, N·m (not yet used to drive the model).
+    /// Measured surface torque, N·m (used by the estimator when its channel is valid).
     pub surface_torque_nm: f64,
-    /// Measured hook load, N (not yet used to drive the model).
+    /// Measured hook load, N (used by the estimator when its channel is valid).
     pub hook_load_n: f64,
     /// Which channels are valid ([`Channels`] bits).
     pub valid: Channels,
@@ -131,7 +131,7 @@ impl Health {
 #[cfg_attr(
     feature = "iceoryx2",
     derive(ZeroCopySend),
-    type_name("drilltwin.Estimate.v1")
+    type_name("drilltwin.Estimate.v2")
 )]
 #[repr(C)]
 pub struct Estimate {
@@ -169,14 +169,47 @@ pub struct Estimate {
     pub severity: f64,
     /// Final sweep increment relative to the step increment (MODEL.md §8.2).
     pub residual: f64,
+    /// Surface-torque innovation e = T_measured − T_twin used this step, N·m (0 when the torque
+    /// channel was not used). docs/estimation.md.
+    pub torque_innovation_nm: f64,
+    /// Estimate quality: RMS of the torque innovation over `estimator.innovation_window_s`, N·m.
+    pub torque_innovation_rms_nm: f64,
+    /// Hook-load innovation H_measured − H_twin, low-passed over the innovation window, N.
+    pub hook_load_innovation_n: f64,
+    /// Top-speed correction δ of the observer (twin top speed − measured surface speed), rad/s.
+    pub speed_correction_rad_s: f64,
+    /// Adapted scale on the bit–rock friction coefficients μ_c and μ_s (1 = as configured).
+    pub friction_scale: f64,
+    /// Adapted WOB offset added to the WOB set-point, N.
+    pub wob_offset_n: f64,
     /// Health bits ([`Health`]).
     pub health: Health,
     /// Sweeps (node iteration) or iterations (direct) used this step.
     pub sweeps: u32,
     /// Bit stuck (1) or slipping (0).
     pub stuck: u8,
+    /// Estimator state bits ([`EstimatorFlags`]).
+    pub estimator: u8,
     /// Explicit padding.
-    pub _pad: [u8; 7],
+    pub _pad: [u8; 6],
+}
+
+/// Bits of [`Estimate::estimator`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EstimatorFlags;
+
+impl EstimatorFlags {
+    /// The estimator is enabled in the configuration.
+    pub const ENABLED: u8 = 1 << 0;
+    /// The torque innovation RMS is above `estimator.quality_threshold_knm`.
+    pub const POOR_QUALITY: u8 = 1 << 1;
+    /// The torque channel was not used this step (invalid, rejected or implausible innovation):
+    /// no injection, friction adaptation frozen.
+    pub const TORQUE_UNUSED: u8 = 1 << 2;
+    /// The hook-load channel was not used this step: WOB-offset adaptation frozen.
+    pub const HOOK_UNUSED: u8 = 1 << 3;
+    /// The top-speed correction is saturated at `estimator.max_speed_correction_rpm`.
+    pub const SATURATED: u8 = 1 << 4;
 }
 
 /// A surface sample as ingested by the host (one row of a rig feed), in SI units.

@@ -1,0 +1,389 @@
+//! The online estimator: an impedance-matched output-injection observer on the torsional state
+//! and slow, bounded adaptation of the bit–rock friction scale and of a WOB offset
+//! (docs/estimation.md; MODEL.md §3.1 for the top boundary and its reaction, §4 for the bit law).
+//!
+//! ## Why the top
+//!
+//! At the surface both the speed Ω and the torque T are measured: the Cauchy data of the
+//! torsional wave equation. In a pipe of characteristic impedance Z = √(GJ·ρJ) (N·m·s/rad) the
+//! speed and torque at the top split into a down-going and an up-going wave,
+//! `Ω = f + g`, `T = Z (f − g)`. The open-loop twin prescribes Ω (Dirichlet): its down-going
+//! wave is `f̂ = Ω − ĝ`, the reflection of *its own* up-going wave ĝ, so any error of its bit
+//! (friction, WOB) is fed back into the string and its stick–slip limit cycle drifts out of
+//! phase with the real one. The real down-going wave is known from the measurements,
+//! `2 Z f = Z Ω + T_meas`. Driving the twin's top node with the torque
+//! `T_top = T_meas + Z (Ω − ω̂_top)` (a matched dashpot to the measured speed plus the measured
+//! torque) makes the twin's down-going wave equal the real one, `f̂ = f`, whatever ĝ is: the
+//! twin's up-going wave is absorbed instead of reflected, and its BHA sees the real string's
+//! incoming wave. Because the kernel keeps the speed-driven (twist) formulation, the same
+//! boundary is realised as a correction δ of the prescribed top speed, `ω̂_top = Ω + δ`, with
+//! the dashpot relation `δ = e / Z`, `e = T_meas − T̂` (T̂ the twin's top reaction).
+//!
+//! ## Equations (per step of length Δt; `α(τ) = 1 − exp(−Δt/τ)`, so behaviour is set by the
+//! physical time constants, not by Δt)
+//!
+//! * innovation: `e = T_meas − T̂⁻` (T̂⁻ the twin's surface torque after the previous step); used
+//!   only if the torque channel is valid and `|e| ≤ e_max`;
+//! * injection: `δ* = sat(e/Z, ±δ_max) − ψ/τ_ψ`, `δ ← δ + α(τ_inj)(δ* − δ)`, `ψ ← ψ + δ Δt`,
+//!   where ψ is the twin's top angle relative to the measured one and the weak restore `ψ/τ_ψ`
+//!   (τ_ψ ≫ stick–slip period) keeps the twin's mean top speed equal to the measured one. With
+//!   the torque unused, `δ* = 0`: the twin relaxes to the open-loop boundary.
+//! * innovation statistics: `ē ← ē + α(τ_w)(e − ē)`, `m ← m + α(τ_w)(e² − m)`, quality
+//!   `RMS = √m` (flagged above the threshold).
+//! * friction scale (on μ_c and μ_s): `s ← Π[s_min, s_max](s + Δt/τ_μ · ē / T_ref)` with
+//!   `T_ref = max(W R_b μ_b(Ω), 100 N·m)` of the configured law — the sensitivity of the mean
+//!   surface torque to s is the mean bit torque, so s converges with time constant ≈ τ_μ. It
+//!   absorbs every source of mean torque error (μ, γ, fluid drag), which is what the twin needs.
+//! * WOB offset: averaged over time the axial balance of the string is `H + W_bit = G_b + F̄`
+//!   (buoyed weight G_b, mean F̄ of the tool's axial pulses; no axial drag without axial
+//!   motion), and since the rock spring is far stiffer than the string (k_r = 5·10⁸ N/m against
+//!   EA/L ≈ 2·10⁵ N/m) the pulses' mean goes into the bit, `W̄_bit = W0 + F̄`: so `H̄ = G_b − W0`
+//!   with or without the tool. With the low-pass `H̄ ← H̄ + α(τ_W)(H_meas − H̄)` of the measured
+//!   hook load the true static WOB is `G_b − H̄` and the offset is read directly,
+//!   `ΔW = Π[−ΔW_max, ΔW_max](G_b − H̄ − W_set)`, G_b from the twin's own model. This is
+//!   feed-forward on purpose: a feedback loop through the twin's hook load would close over the
+//!   string's nearly undamped axial modes (Q ≈ 10³ at 0.47 Hz) and ring. A sample is used if
+//!   the channel is valid and the innovation `e_H = H_meas − Ĥ⁻` is within `e_H,max`. H̄ starts
+//!   at the twin's own hook load, so ΔW ramps in from 0 with τ_W (a step in the WOB would ring
+//!   those modes too).
+//!
+//! Work per step is a fixed handful of flops; no state beyond a few scalars.
+
+use drilltwin_shared::config::EstimatorConfig;
+use drilltwin_shared::units::{kn_to_n, knm_to_nm, rpm_to_rad_s};
+use drilltwin_shared::wire::{Estimate, EstimatorFlags};
+
+/// Floor of the reference bit torque in the friction adaptation, N·m.
+pub const TORQUE_REF_FLOOR_NM: f64 = 100.0;
+
+/// The estimator's parameters in SI, with the per-step factors for one Δt.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Params {
+    /// Estimator on.
+    pub enabled: bool,
+    /// Coupling impedance Z, N·m·s/rad.
+    pub impedance: f64,
+    /// α(τ_inj).
+    pub a_inj: f64,
+    /// δ_max, rad/s.
+    pub max_delta: f64,
+    /// τ_ψ, s.
+    pub restore_s: f64,
+    /// α(τ_w) of the innovation statistics.
+    pub a_win: f64,
+    /// Quality threshold on the torque innovation RMS, N·m.
+    pub quality_nm: f64,
+    /// e_max, N·m.
+    pub gate_torque: f64,
+    /// Δt/τ_μ (0: no friction adaptation).
+    pub k_mu: f64,
+    /// Friction scale bounds.
+    pub scale_min: f64,
+    /// Friction scale upper bound.
+    pub scale_max: f64,
+    /// α(τ_W) of the hook-load low-pass (0: no WOB adaptation).
+    pub a_wob: f64,
+    /// ΔW_max, N.
+    pub max_wob: f64,
+    /// e_H,max, N.
+    pub gate_hook: f64,
+    /// Δt, s.
+    pub dt: f64,
+}
+
+/// `1 − exp(−dt/τ)`, in (0, 1] for τ > 0.
+fn alpha(dt: f64, tau: f64) -> f64 {
+    if tau > 0.0 {
+        1.0 - libm::exp(-dt / tau)
+    } else {
+        1.0
+    }
+}
+
+fn ratio(dt: f64, tau: f64) -> f64 {
+    if tau > 0.0 { dt / tau } else { 0.0 }
+}
+
+impl Params {
+    /// From the (validated) configuration, the top section's GJ (N·m²) and ρJ (kg·m), and Δt.
+    pub fn new(cfg: &EstimatorConfig, gj: f64, rho_j: f64, dt: f64) -> Self {
+        Self {
+            enabled: cfg.enabled,
+            impedance: cfg.impedance_scale * libm::sqrt(gj * rho_j),
+            a_inj: alpha(dt, cfg.injection_time_constant_s),
+            max_delta: rpm_to_rad_s(cfg.max_speed_correction_rpm),
+            restore_s: cfg.angle_restore_time_s,
+            a_win: alpha(dt, cfg.innovation_window_s),
+            quality_nm: knm_to_nm(cfg.quality_threshold_knm),
+            gate_torque: knm_to_nm(cfg.max_torque_innovation_knm),
+            k_mu: ratio(dt, cfg.friction_time_constant_s),
+            scale_min: cfg.friction_scale_min,
+            scale_max: cfg.friction_scale_max,
+            a_wob: if cfg.wob_time_constant_s > 0.0 {
+                alpha(dt, cfg.wob_time_constant_s)
+            } else {
+                0.0
+            },
+            max_wob: kn_to_n(cfg.max_wob_offset_kn),
+            gate_hook: kn_to_n(cfg.max_hook_innovation_kn),
+            dt,
+        }
+    }
+}
+
+/// Observer and adaptation state (a few scalars).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observer {
+    p: Params,
+    delta: f64,
+    psi: f64,
+    e: f64,
+    e_mean: f64,
+    e_ms: f64,
+    e_hook: f64,
+    hook_lp: Option<f64>,
+    scale: f64,
+    wob_offset: f64,
+    flags: u8,
+}
+
+impl Observer {
+    /// A fresh observer (no correction, friction scale 1, WOB offset 0).
+    pub fn new(p: Params) -> Self {
+        Self {
+            p,
+            delta: 0.0,
+            psi: 0.0,
+            e: 0.0,
+            e_mean: 0.0,
+            e_ms: 0.0,
+            e_hook: 0.0,
+            hook_lp: None,
+            scale: 1.0,
+            wob_offset: 0.0,
+            flags: if p.enabled {
+                EstimatorFlags::ENABLED
+                    | EstimatorFlags::TORQUE_UNUSED
+                    | EstimatorFlags::HOOK_UNUSED
+            } else {
+                0
+            },
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &Params {
+        &self.p
+    }
+
+    /// Is the estimator enabled?
+    pub fn enabled(&self) -> bool {
+        self.p.enabled
+    }
+
+    /// Top-speed correction δ, rad/s.
+    pub fn speed_correction(&self) -> f64 {
+        self.delta
+    }
+
+    /// Friction scale s.
+    pub fn friction_scale(&self) -> f64 {
+        self.scale
+    }
+
+    /// WOB offset ΔW, N.
+    pub fn wob_offset(&self) -> f64 {
+        self.wob_offset
+    }
+
+    /// Torque innovation RMS over the window, N·m.
+    pub fn innovation_rms(&self) -> f64 {
+        libm::sqrt(self.e_ms.max(0.0))
+    }
+
+    /// One update (the module head's equations). `torque` / `hook` are the measured values if
+    /// their channel is valid this step; `twin_torque` / `twin_hook` the twin's after the
+    /// previous step; `buoyed_weight` the twin's G_b; `torque_ref` the configured law's slip
+    /// torque at the operating point; `wob_setpoint` the WOB set-point W_set.
+    #[allow(clippy::too_many_arguments)]
+    pub fn update(
+        &mut self,
+        torque: Option<f64>,
+        hook: Option<f64>,
+        twin_torque: f64,
+        twin_hook: f64,
+        buoyed_weight: f64,
+        torque_ref: f64,
+        wob_setpoint: f64,
+    ) {
+        if !self.p.enabled {
+            return;
+        }
+        let p = self.p;
+        let mut flags = EstimatorFlags::ENABLED;
+        let e = torque
+            .map(|t| t - twin_torque)
+            .filter(|e| e.is_finite() && libm::fabs(*e) <= p.gate_torque);
+        let target = match e {
+            Some(e) => {
+                self.e = e;
+                let raw = e / p.impedance;
+                let sat = raw.clamp(-p.max_delta, p.max_delta);
+                if sat != raw {
+                    flags |= EstimatorFlags::SATURATED;
+                }
+                self.e_mean += p.a_win * (e - self.e_mean);
+                self.e_ms += p.a_win * (e * e - self.e_ms);
+                let t_ref = if torque_ref.is_finite() {
+                    torque_ref.max(TORQUE_REF_FLOOR_NM)
+                } else {
+                    TORQUE_REF_FLOOR_NM
+                };
+                self.scale =
+                    (self.scale + p.k_mu * self.e_mean / t_ref).clamp(p.scale_min, p.scale_max);
+                sat - self.psi / p.restore_s
+            }
+            None => {
+                self.e = 0.0;
+                flags |= EstimatorFlags::TORQUE_UNUSED;
+                0.0
+            }
+        };
+        self.delta += p.a_inj * (target - self.delta);
+        self.psi += self.delta * p.dt;
+        match hook.filter(|h| {
+            let eh = h - twin_hook;
+            eh.is_finite() && libm::fabs(eh) <= p.gate_hook
+        }) {
+            Some(h) if p.a_wob > 0.0 => {
+                self.e_hook += p.a_win * ((h - twin_hook) - self.e_hook);
+                // Starts from the twin's own hook load (ΔW = 0) so that the offset ramps in
+                // with τ_W and does not ring the axial modes.
+                let hm = match self.hook_lp {
+                    Some(hm) => hm,
+                    None => twin_hook,
+                };
+                let hm = hm + p.a_wob * (h - hm);
+                self.hook_lp = Some(hm);
+                let off = buoyed_weight - hm - wob_setpoint;
+                if off.is_finite() {
+                    self.wob_offset = off.clamp(-p.max_wob, p.max_wob);
+                }
+            }
+            _ => flags |= EstimatorFlags::HOOK_UNUSED,
+        }
+        if self.innovation_rms() > p.quality_nm {
+            flags |= EstimatorFlags::POOR_QUALITY;
+        }
+        self.flags = flags;
+    }
+
+    /// Forget the injection state (after a state recovery); the adapted parameters are kept
+    /// (they are bounded).
+    pub fn reset_injection(&mut self) {
+        self.delta = 0.0;
+        self.psi = 0.0;
+    }
+
+    /// Write the estimator fields of an estimate.
+    pub fn fill(&self, est: &mut Estimate) {
+        est.torque_innovation_nm = self.e;
+        est.torque_innovation_rms_nm = self.innovation_rms();
+        est.hook_load_innovation_n = self.e_hook;
+        est.speed_correction_rad_s = self.delta;
+        est.friction_scale = self.scale;
+        est.wob_offset_n = self.wob_offset;
+        est.estimator = self.flags;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params(dt: f64) -> Params {
+        Params::new(&EstimatorConfig::default(), 1.273e6, 0.1262, dt)
+    }
+
+    /// The matched impedance of the paper's drill pipe is ≈ 401 N·m·s/rad.
+    #[test]
+    fn pipe_impedance() {
+        let p = params(1e-3);
+        assert!((p.impedance - 400.8).abs() < 1.0, "{}", p.impedance);
+    }
+
+    /// A constant innovation against a twin that does not respond: δ saturates at δ_max, the
+    /// friction scale and the WOB offset stay inside their bounds (projection), and nothing
+    /// diverges on garbage input.
+    #[test]
+    fn bounded_on_persistent_and_bad_innovations() {
+        let p = params(1e-3);
+        let mut o = Observer::new(p);
+        for k in 0..200_000 {
+            let t = if k % 7 == 0 { f64::NAN } else { 25e3 };
+            o.update(Some(t), Some(-1e9), 0.0, 0.0, 0.0, 600.0, 140e3);
+            assert!(o.speed_correction().abs() <= p.max_delta + 1e-12);
+        }
+        assert_eq!(o.friction_scale(), p.scale_max);
+        // the hook innovation −1e9 N is implausible (gated): no WOB adaptation
+        assert_eq!(o.wob_offset(), 0.0);
+        for _ in 0..100_000 {
+            o.update(None, Some(1.0e6), 0.0, 1.0e6, 1.5e6, 600.0, 140e3);
+        }
+        // G_b − H − W_set = 360 kN: clamped to the bound
+        assert_eq!(o.wob_offset(), p.max_wob);
+        // torque unused: δ relaxes to 0
+        assert!(
+            o.speed_correction().abs() < 1e-9,
+            "{}",
+            o.speed_correction()
+        );
+    }
+
+    /// The WOB offset follows the low-passed hook load with its configured time constant
+    /// whatever Δt is: after τ_W of a step in the measured hook load, e⁻¹ of the step is left.
+    #[test]
+    fn wob_offset_converges_independently_of_dt() {
+        for dt in [1e-4, 1e-3] {
+            let p = params(dt);
+            let mut o = Observer::new(p);
+            let (g_b, w_set) = (1.5e6, 140e3);
+            let h_before = g_b - w_set;
+            for _ in 0..10 {
+                o.update(None, Some(h_before), 0.0, h_before, g_b, 600.0, w_set);
+            }
+            assert!(o.wob_offset().abs() < 1e-6);
+            let w_true = w_set + 10e3;
+            let steps = (10.0 / dt).round() as usize; // τ_W = 10 s
+            for _ in 0..steps {
+                let w_twin = w_set + o.wob_offset();
+                o.update(
+                    None,
+                    Some(g_b - w_true),
+                    0.0,
+                    g_b - w_twin,
+                    g_b,
+                    600.0,
+                    w_set,
+                );
+            }
+            let rel = (10e3 - o.wob_offset()) / 10e3;
+            assert!((rel - (-1.0f64).exp()).abs() < 2e-3, "dt {dt}: {rel}");
+        }
+    }
+
+    #[test]
+    fn disabled_does_nothing() {
+        let cfg = EstimatorConfig {
+            enabled: false,
+            ..Default::default()
+        };
+        let mut o = Observer::new(Params::new(&cfg, 1.0, 1.0, 1e-3));
+        o.update(Some(1e3), Some(1e3), 0.0, 0.0, 0.0, 600.0, 1e3);
+        assert_eq!(o.speed_correction(), 0.0);
+        assert_eq!(o.friction_scale(), 1.0);
+        let mut e = Estimate::default();
+        o.fill(&mut e);
+        assert_eq!(e.estimator, 0);
+    }
+}
