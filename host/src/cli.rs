@@ -10,6 +10,7 @@
 //!   [`crate::sources`]);
 //! * `drilltwin synth` — write a synthetic rig stream with its truth ([`crate::synth`]);
 //! * `drilltwin replay` / `drilltwin export` — re-run or export a recording ([`crate::replay`]);
+//! * `drilltwin evaluate` — estimator vs open loop against synthetic truth ([`crate::evaluate`]);
 //! * `drilltwin bench step|ipc` — step-time distribution (both solvers, paper + contact case) and
 //!   IPC round trip ([`crate::bench`]).
 //!
@@ -242,6 +243,49 @@ pub enum Command {
         /// Relative perturbation of the truth twin's bit-rock parameters.
         #[arg(long, default_value_t = 0.0)]
         perturb: f64,
+        /// Also draw hidden truth parameters from the seed (issue 6 ranges: μ_c, μ_s, γ,
+        /// damping, WOB offset; printed to stderr).
+        #[arg(long)]
+        hidden: bool,
+    },
+    /// Measure the online estimator against truth twins with hidden parameters (and open loop).
+    Evaluate {
+        /// Configuration file (TOML); default: the embedded paper's case.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Cases with hidden-parameter draws (odd cases with the impact tool).
+        #[arg(long, default_value_t = 8)]
+        cases: usize,
+        /// Skip the three model-mismatch cases.
+        #[arg(long)]
+        no_mismatch: bool,
+        /// Seed of case 0 (evaluation: 1; the defaults were calibrated on 1000).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Simulated time per case, s.
+        #[arg(long, default_value_t = 120.0)]
+        duration: f64,
+        /// Convergence window excluded from the figures, s.
+        #[arg(long, default_value_t = 30.0)]
+        converge: f64,
+        /// Elements of the estimating twins (and of the truth unless mismatched).
+        #[arg(long, default_value_t = 64)]
+        elements: u32,
+        /// Time step of all twins, s.
+        #[arg(long, default_value_t = 1e-3)]
+        dt: f64,
+        /// Input rates, Hz (comma separated; each must divide 100).
+        #[arg(long, value_delimiter = ',', default_value = "100,1")]
+        rates: Vec<f64>,
+        /// Worker threads.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// Also write the results as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write each case's time series (truth, estimator, open loop) as CSV into this folder.
+        #[arg(long)]
+        dump: Option<PathBuf>,
     },
     /// Re-run a recording and compare against its estimates.
     Replay {
@@ -397,6 +441,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                         duration_s: duration,
                         seed,
                         perturb,
+                        hidden: None,
                     },
                     out: Some(out),
                     wait: wait.strategy(),
@@ -487,13 +532,19 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             duration,
             seed,
             perturb,
+            hidden,
         } => {
             let (cfg, _) = load_compiled(config.as_deref())?;
+            let hidden = hidden.then(|| synth::Hidden::draw(seed));
+            if let Some(h) = &hidden {
+                eprintln!("synth: hidden truth parameters {h:?}");
+            }
             let o = SynthOptions {
                 rate_hz,
                 duration_s: duration.unwrap_or(cfg.sim.duration_s),
                 seed,
                 perturb,
+                hidden,
             };
             let s = match &out {
                 Some(p) => {
@@ -525,6 +576,52 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 }
             };
             eprintln!("synth: {} samples", s.samples);
+            Ok(())
+        }
+        Command::Evaluate {
+            config,
+            cases,
+            no_mismatch,
+            seed,
+            duration,
+            converge,
+            elements,
+            dt,
+            rates,
+            threads,
+            json,
+            dump,
+        } => {
+            let (cfg, _) = load_compiled(config.as_deref())?;
+            let o = crate::evaluate::EvalOptions {
+                cases,
+                mismatch: !no_mismatch,
+                seed,
+                duration_s: duration,
+                converge_s: converge,
+                elements,
+                dt_s: dt,
+                rates_hz: rates,
+                threads,
+                dump,
+            };
+            let t0 = std::time::Instant::now();
+            let r = crate::evaluate::evaluate(&cfg, &o)?;
+            println!("{}", crate::evaluate::table(&r));
+            println!(
+                "{} cases × {} rates, {} s each ({} s convergence), {} elements, dt {} s, {:.0} s wall",
+                crate::evaluate::cases(&o).len(),
+                o.rates_hz.len(),
+                o.duration_s,
+                o.converge_s,
+                o.elements,
+                o.dt_s,
+                t0.elapsed().as_secs_f64()
+            );
+            if let Some(p) = json {
+                std::fs::write(&p, serde_json::to_string_pretty(&r)?)
+                    .with_context(|| format!("cannot write {}", p.display()))?;
+            }
             Ok(())
         }
         Command::Replay {

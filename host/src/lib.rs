@@ -7,13 +7,15 @@
 //! kernel side, [`live`] on the host side) with its processes: [`kernel_cmd`] (`drilltwin
 //! kernel`), [`host_cmd`] + [`sources`] (`drilltwin host`), [`run_cmd`] (`drilltwin run`),
 //! [`synth`] (synthetic rig streams) and [`replay`] (re-running recordings).
-//! [`bench`] has the step and IPC benchmarks behind `drilltwin bench`.
+//! [`bench`] has the step and IPC benchmarks behind `drilltwin bench`; [`evaluate`] measures the
+//! online estimator against truth data (`drilltwin evaluate`, docs/estimation.md).
 //! Nothing about the physics lives here: every run calls `drilltwin_kernel::Twin::step`.
 
 pub mod analysis;
 pub mod bench;
 pub mod cli;
 pub mod config_file;
+pub mod evaluate;
 pub mod host_cmd;
 pub mod ingest;
 pub mod ipc;

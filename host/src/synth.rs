@@ -14,6 +14,10 @@
 //! | bit depth | the string length |
 //! | tool on | the configured tool state |
 //!
+//! With [`SynthOptions::hidden`] the truth twin also gets hidden bit–rock, damping and WOB-offset
+//! parameters ([`Hidden`], issue 6's ranges): the set-point stays the reported WOB channel, the
+//! truth is stepped with the offset WOB.
+//!
 //! and, separately ([`Truth`]), the true downhole channels: bit rpm, bit torque, WOB at the bit,
 //! stuck. The noise comes from a seeded SplitMix64 + Box–Muller generator, so a run is
 //! deterministic given the configuration and the seed.
@@ -61,6 +65,8 @@ pub struct SynthOptions {
     /// Relative perturbation of the truth twin's bit–rock and rock parameters (0 = the
     /// configuration exactly).
     pub perturb: f64,
+    /// Hidden truth parameters applied after `perturb` (`None`: none). See [`Hidden`].
+    pub hidden: Option<Hidden>,
 }
 
 impl Default for SynthOptions {
@@ -70,7 +76,53 @@ impl Default for SynthOptions {
             duration_s: 60.0,
             seed: 1,
             perturb: 0.0,
+            hidden: None,
         }
+    }
+}
+
+/// Hidden parameters of a truth twin (issue 6): the bit–rock friction law, the damping and an
+/// offset between the WOB set-point (what the rig reports) and the true static WOB at the bit.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Hidden {
+    /// μ_c of the truth.
+    pub mu_c: f64,
+    /// μ_s of the truth (≥ μ_c).
+    pub mu_s: f64,
+    /// Factor on γ.
+    pub gamma_scale: f64,
+    /// Factor on every damping coefficient (Rayleigh β, mud viscosity).
+    pub damping_scale: f64,
+    /// True static WOB = set-point × (1 + this).
+    pub wob_offset_rel: f64,
+}
+
+impl Hidden {
+    /// Draw from the issue's ranges: μ_c ∈ [0.01, 0.03], μ_s ∈ [0.05, 0.08] (and ≥ μ_c),
+    /// γ × [0.5, 1.5], damping × [0.5, 1.5], WOB offset ∈ [−10 %, +10 %], uniform.
+    pub fn draw(seed: u64) -> Self {
+        let mut n = Noise::new(seed.wrapping_mul(0x2545_F491_4F6C_DD1D).wrapping_add(11));
+        let mut u = |lo: f64, hi: f64| lo + (hi - lo) * n.uniform();
+        let mu_c = u(0.01, 0.03);
+        let mu_s = u(0.05, 0.08).max(mu_c);
+        Self {
+            mu_c,
+            mu_s,
+            gamma_scale: u(0.5, 1.5),
+            damping_scale: u(0.5, 1.5),
+            wob_offset_rel: u(-0.1, 0.1),
+        }
+    }
+
+    /// `cfg` with the hidden friction law and damping (the WOB offset acts in the stream).
+    pub fn apply(&self, cfg: &Config) -> Config {
+        let mut c = cfg.clone();
+        c.bit_rock.mu_c = self.mu_c;
+        c.bit_rock.mu_s = self.mu_s;
+        c.bit_rock.gamma_s_rad *= self.gamma_scale;
+        c.damping.rayleigh_beta_s *= self.damping_scale;
+        c.damping.mud_plastic_viscosity_pa_s *= self.damping_scale;
+        c
     }
 }
 
@@ -177,6 +229,7 @@ pub struct SynthStream {
     steps: u64,
     omega: f64,
     w0: f64,
+    w_true: f64,
     tool_on: bool,
     depth_m: f64,
 }
@@ -192,8 +245,14 @@ impl SynthStream {
             o.duration_s.is_finite() && o.duration_s >= 0.0,
             "--duration must be non-negative"
         );
-        let tc = truth_config(cfg, o.perturb, o.seed);
+        let mut tc = truth_config(cfg, o.perturb, o.seed);
+        if let Some(h) = &o.hidden {
+            tc = h.apply(&tc);
+            // The truth starts in equilibrium at its true WOB.
+            tc.operation.wob_kn *= 1.0 + h.wob_offset_rel;
+        }
         let twin = AnyTwin::new(&tc).map_err(|e| anyhow::anyhow!("truth twin: {e}"))?;
+        let w0 = kn_to_n(cfg.operation.wob_kn);
         Ok(Self {
             dt: twin.dt(),
             twin,
@@ -203,7 +262,8 @@ impl SynthStream {
             n: (o.duration_s * o.rate_hz).floor() as u64 + 1,
             steps: 0,
             omega: rpm_to_rad_s(cfg.operation.surface_rpm),
-            w0: kn_to_n(cfg.operation.wob_kn),
+            w0,
+            w_true: w0 * (1.0 + o.hidden.map_or(0.0, |h| h.wob_offset_rel)),
             tool_on: cfg.tool.enabled,
             depth_m: cfg.string_length_m(),
         })
@@ -233,9 +293,12 @@ impl Iterator for SynthStream {
         while self.steps < target {
             self.steps += 1;
             let ts = self.steps as f64 * self.dt;
-            e = self
-                .twin
-                .step(&SurfaceInput::new(ts, self.omega, self.w0, self.tool_on));
+            e = self.twin.step(&SurfaceInput::new(
+                ts,
+                self.omega,
+                self.w_true,
+                self.tool_on,
+            ));
         }
         let surface = if self.k == 0 {
             self.omega
@@ -379,6 +442,7 @@ mod tests {
             duration_s: 1.0,
             seed: 3,
             perturb: 0.1,
+            hidden: None,
         };
         let run = || {
             let (tx, rx) = std::sync::mpsc::channel();
