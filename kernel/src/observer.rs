@@ -38,8 +38,9 @@
 //!   (buoyed weight G_b, mean F̄ of the tool's axial pulses; no axial drag without axial
 //!   motion), and since the rock spring is far stiffer than the string (k_r = 5·10⁸ N/m against
 //!   EA/L ≈ 2·10⁵ N/m) the pulses' mean goes into the bit, `W̄_bit = W0 + F̄`: so `H̄ = G_b − W0`
-//!   with or without the tool. With the low-pass `H̄ ← H̄ + α(τ_W)(H_meas − H̄)` of the measured
-//!   hook load the true static WOB is `G_b − H̄` and the offset is read directly,
+//!   with or without the tool. With the low-pass `H̄ ← H̄ + α(τ_W/2)(H_meas − H̄)` of the measured
+//!   hook load (two such stages of τ_W/2 in cascade, so that sensor noise reaching the twin's WOB
+//!   is attenuated by a second order at the axial modes) the true static WOB is `G_b − H̄` and the offset is read directly,
 //!   `ΔW = Π[−ΔW_max, ΔW_max](G_b − H̄ − W_set)`, G_b from the twin's own model. This is
 //!   feed-forward on purpose: a feedback loop through the twin's hook load would close over the
 //!   string's nearly undamped axial modes (Q ≈ 10³ at 0.47 Hz) and ring. A sample is used if
@@ -81,7 +82,7 @@ pub struct Params {
     pub scale_min: f64,
     /// Friction scale upper bound.
     pub scale_max: f64,
-    /// α(τ_W) of the hook-load low-pass (0: no WOB adaptation).
+    /// α(τ_W/2) of each of the two hook-load low-pass stages (0: no WOB adaptation).
     pub a_wob: f64,
     /// ΔW_max, N.
     pub max_wob: f64,
@@ -120,7 +121,7 @@ impl Params {
             scale_min: cfg.friction_scale_min,
             scale_max: cfg.friction_scale_max,
             a_wob: if cfg.wob_time_constant_s > 0.0 {
-                alpha(dt, cfg.wob_time_constant_s)
+                alpha(dt, 0.5 * cfg.wob_time_constant_s)
             } else {
                 0.0
             },
@@ -141,7 +142,7 @@ pub struct Observer {
     e_mean: f64,
     e_ms: f64,
     e_hook: f64,
-    hook_lp: Option<f64>,
+    hook_lp: Option<(f64, f64)>,
     scale: f64,
     wob_offset: f64,
     flags: u8,
@@ -259,12 +260,10 @@ impl Observer {
                 self.e_hook += p.a_win * ((h - twin_hook) - self.e_hook);
                 // Starts from the twin's own hook load (ΔW = 0) so that the offset ramps in
                 // with τ_W and does not ring the axial modes.
-                let hm = match self.hook_lp {
-                    Some(hm) => hm,
-                    None => twin_hook,
-                };
-                let hm = hm + p.a_wob * (h - hm);
-                self.hook_lp = Some(hm);
+                let (h1, h2) = self.hook_lp.unwrap_or((twin_hook, twin_hook));
+                let h1 = h1 + p.a_wob * (h - h1);
+                let hm = h2 + p.a_wob * (h1 - h2);
+                self.hook_lp = Some((h1, hm));
                 let off = buoyed_weight - hm - wob_setpoint;
                 if off.is_finite() {
                     self.wob_offset = off.clamp(-p.max_wob, p.max_wob);
@@ -341,7 +340,7 @@ mod tests {
     }
 
     /// The WOB offset follows the low-passed hook load with its configured time constant
-    /// whatever Δt is: after τ_W of a step in the measured hook load, e⁻¹ of the step is left.
+    /// whatever Δt is: two stages of τ_W/2 leave (1 + 2)·e⁻² of a step after τ_W.
     #[test]
     fn wob_offset_converges_independently_of_dt() {
         for dt in [1e-4, 1e-3] {
@@ -368,7 +367,7 @@ mod tests {
                 );
             }
             let rel = (10e3 - o.wob_offset()) / 10e3;
-            assert!((rel - (-1.0f64).exp()).abs() < 2e-3, "dt {dt}: {rel}");
+            assert!((rel - 3.0 * (-2.0f64).exp()).abs() < 2e-3, "dt {dt}: {rel}");
         }
     }
 
