@@ -136,6 +136,18 @@ pub enum Command {
         /// Do not draw the PNG figures.
         #[arg(long)]
         no_plots: bool,
+        /// Drive the twin from a synthetic rig stream (truth twin with hidden parameters drawn
+        /// from --seed, sensor noise at --rate-hz); the twin corrects itself from the measured
+        /// torque and hook load unless estimator.enabled = false. Writes truth.csv beside
+        /// timeseries.csv.
+        #[arg(long)]
+        estimate: bool,
+        /// `--estimate`: sample rate of the synthetic stream, Hz.
+        #[arg(long, default_value_t = 100.0)]
+        rate_hz: f64,
+        /// `--estimate`: seed of the hidden parameters and the noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
     },
     /// Run the live soft sensor on a built-in synthetic rig stream of the configured well:
     /// kernel child process + host, as fast as possible; prints a summary.
@@ -358,6 +370,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             quiet,
             no_plots,
+            estimate,
+            rate_hz,
+            seed,
         } => {
             let (mut cfg, origin) = config_file::load(config.as_deref())?;
             if let Some(d) = duration {
@@ -401,6 +416,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                     out: out.clone(),
                     quiet,
                     no_plots,
+                    estimate: estimate.then_some(crate::simulate::EstimateInput { rate_hz, seed }),
                 },
             )?;
             println!("{}", table(&runs));

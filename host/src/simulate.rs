@@ -72,11 +72,69 @@ pub struct SimulateOptions {
     pub quiet: bool,
     /// Skip the PNG figures.
     pub no_plots: bool,
+    /// `--estimate`: drive each BHA's twin from a synthetic rig stream instead of the set-point
+    /// (docs/estimation.md); `None`: the set-point run.
+    pub estimate: Option<EstimateInput>,
+}
+
+/// The surface data of `simulate --estimate`: a truth twin of the same BHA with hidden
+/// parameters drawn from `seed` ([`crate::synth::Hidden::draw`]), sampled with sensor noise at
+/// `rate_hz`, fed to the twin through the runner's resampler. The twin corrects itself from the
+/// measured torque and hook load if `estimator.enabled` (the open-loop baseline otherwise).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimateInput {
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Seed of the hidden parameters and the noise.
+    pub seed: u64,
 }
 
 /// Step one BHA's twin through `cfg.sim.duration_s`.
 pub fn run_bha(cfg: &Config, bha: Bha, bar: &ProgressBar) -> anyhow::Result<BhaRun> {
+    run_bha_with(cfg, bha, bar, None).map(|(r, _)| r)
+}
+
+/// [`run_bha`], optionally driven by a synthetic rig stream (`simulate --estimate`); then also
+/// returns the truth at the stream's samples.
+pub fn run_bha_with(
+    cfg: &Config,
+    bha: Bha,
+    bar: &ProgressBar,
+    estimate: Option<EstimateInput>,
+) -> anyhow::Result<(BhaRun, Vec<crate::synth::Truth>)> {
     let mut twin = AnyTwin::new(cfg).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut truth = Vec::new();
+    let mut feed = match estimate {
+        Some(x) => {
+            let so = crate::synth::SynthOptions {
+                rate_hz: x.rate_hz,
+                duration_s: cfg.sim.duration_s,
+                seed: x.seed,
+                perturb: 0.0,
+                hidden: Some(crate::synth::Hidden::draw(x.seed)),
+            };
+            let mut stream = crate::synth::SynthStream::new(cfg, &so)?;
+            let mut r = crate::runner::Resampler::new(
+                twin.dt(),
+                crate::runner::Interpolation::Linear,
+                crate::replay::MAX_GAP_S,
+            );
+            let mut pending = std::collections::VecDeque::new();
+            let mut buf = Vec::new();
+            let truth = &mut truth;
+            Some(std::iter::from_fn(move || {
+                while pending.is_empty() {
+                    let (sample, tr) = stream.next()?;
+                    truth.push(tr);
+                    buf.clear();
+                    r.push(&sample, &mut buf);
+                    pending.extend(buf.iter().copied());
+                }
+                pending.pop_front()
+            }))
+        }
+        None => None,
+    };
     let dt = twin.dt();
     let steps = (cfg.sim.duration_s / dt).round() as u64;
     let every = ((1.0 / (cfg.sim.output_hz * dt)).round() as u64).max(1);
@@ -99,7 +157,14 @@ pub fn run_bha(cfg: &Config, bha: Bha, bar: &ProgressBar) -> anyhow::Result<BhaR
         } else {
             omega
         };
-        let e = twin.step(&SurfaceInput::new(t, speed, w0, tool_on));
+        let input = match feed.as_mut() {
+            Some(f) => match f.next() {
+                Some(u) => u,
+                None => break,
+            },
+            None => SurfaceInput::new(t, speed, w0, tool_on),
+        };
+        let e = twin.step(&input);
         let slot = (e.sweeps as usize).min(hist.len() - 1);
         hist[slot] += 1;
         if e.health.has(Health::NOT_CONVERGED) {
@@ -147,12 +212,16 @@ pub fn run_bha(cfg: &Config, bha: Bha, bar: &ProgressBar) -> anyhow::Result<BhaR
         solver: format!("{:?}", cfg.sim.solver),
     };
     let summary = summarize(&rows, 0.0);
-    Ok(BhaRun {
-        bha,
-        rows,
-        facts,
-        summary,
-    })
+    drop(feed);
+    Ok((
+        BhaRun {
+            bha,
+            rows,
+            facts,
+            summary,
+        },
+        truth,
+    ))
 }
 
 /// The paper's reported numbers (its text; MODEL.md §10).
@@ -355,6 +424,23 @@ pub fn write_timeseries(dir: &Path, rows: &[Row]) -> anyhow::Result<PathBuf> {
     Ok(path)
 }
 
+/// Write `DIR/truth.csv` (`simulate --estimate`): the truth's downhole channels at its samples.
+pub fn write_truth(dir: &Path, truth: &[crate::synth::Truth]) -> anyhow::Result<PathBuf> {
+    let path = dir.join("truth.csv");
+    let mut w = csv::Writer::from_path(&path)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    w.write_record(std::iter::once("t_s").chain(crate::synth::TRUTH_COLUMNS))?;
+    for t in truth {
+        w.write_record(
+            std::iter::once(t.t_s)
+                .chain(t.display())
+                .map(|v| v.to_string()),
+        )?;
+    }
+    w.flush()?;
+    Ok(path)
+}
+
 /// Run the simulation for every requested BHA (in parallel threads) and write all outputs.
 pub fn simulate(cfg: &Config, origin: &str, opts: &SimulateOptions) -> anyhow::Result<Vec<BhaRun>> {
     let mut variants = Vec::new();
@@ -370,6 +456,7 @@ pub fn simulate(cfg: &Config, origin: &str, opts: &SimulateOptions) -> anyhow::R
         .unwrap_or_else(|_| ProgressStyle::default_bar())
         .progress_chars("=> ");
     let mut handles = Vec::new();
+    let estimate = opts.estimate;
     for (b, c) in variants {
         let bar = multi.add(ProgressBar::new(1));
         bar.set_style(style.clone());
@@ -377,21 +464,27 @@ pub fn simulate(cfg: &Config, origin: &str, opts: &SimulateOptions) -> anyhow::R
         let h = std::thread::Builder::new()
             .name(format!("simulate-{}", b.name()))
             .stack_size(TWIN_STACK_BYTES)
-            .spawn(move || run_bha(&c, b, &bar))
+            .spawn(move || run_bha_with(&c, b, &bar, estimate))
             .context("cannot spawn simulation thread")?;
         handles.push(h);
     }
     let mut runs = Vec::new();
+    let mut truths = Vec::new();
     for h in handles {
-        runs.push(
-            h.join()
-                .map_err(|_| anyhow::anyhow!("simulation thread panicked"))??,
-        );
+        let (r, t) = h
+            .join()
+            .map_err(|_| anyhow::anyhow!("simulation thread panicked"))??;
+        runs.push(r);
+        truths.push(t);
     }
     std::fs::create_dir_all(&opts.out)
         .with_context(|| format!("cannot create {}", opts.out.display()))?;
-    for r in &runs {
-        write_timeseries(&opts.out.join(r.bha.name()), &r.rows)?;
+    for (r, t) in runs.iter().zip(&truths) {
+        let dir = opts.out.join(r.bha.name());
+        write_timeseries(&dir, &r.rows)?;
+        if opts.estimate.is_some() {
+            write_truth(&dir, t)?;
+        }
     }
     let mut bha = serde_json::Map::new();
     for r in &runs {
