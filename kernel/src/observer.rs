@@ -24,7 +24,7 @@
 //!
 //! * innovation: `e = T_meas − T̂⁻` (T̂⁻ the twin's surface torque after the previous step); used
 //!   only if the torque channel is valid and `|e| ≤ e_max`;
-//! * injection: `δ* = sat(e/Z, ±δ_max) − ψ/τ_ψ`, `δ ← δ + α(τ_inj)(δ* − δ)`, `ψ ← ψ + δ Δt`,
+//! * injection: `δ* = sat(sat(e/Z, ±δ_max) − ψ/τ_ψ, ±δ_max)`, `δ ← δ + α(τ_inj)(δ* − δ)`, `ψ ← ψ + δ Δt`,
 //!   where ψ is the twin's top angle relative to the measured one and the weak restore `ψ/τ_ψ`
 //!   (τ_ψ ≫ stick–slip period) keeps the twin's mean top speed equal to the measured one. With
 //!   the torque unused, `δ* = 0`: the twin relaxes to the open-loop boundary.
@@ -242,7 +242,7 @@ impl Observer {
                 };
                 self.scale =
                     (self.scale + p.k_mu * self.e_mean / t_ref).clamp(p.scale_min, p.scale_max);
-                sat - self.psi / p.restore_s
+                (sat - self.psi / p.restore_s).clamp(-p.max_delta, p.max_delta)
             }
             None => {
                 self.e = 0.0;

@@ -585,7 +585,8 @@ pub struct EstimatorConfig {
     pub angle_restore_time_s: f64,
     /// Window of the innovation statistics (low-pass mean and RMS), s (≈ one stick–slip period).
     pub innovation_window_s: f64,
-    /// Estimate-quality threshold on the torque innovation RMS, kN·m (flag above it).
+    /// Estimate-quality threshold on the torque innovation RMS, kN·m (flag above it). 1.0 is more
+    /// than 2.5× the largest RMS of the calibration runs (0.39 kN·m at 1 Hz, `--seed 1000`).
     pub quality_threshold_knm: f64,
     /// A torque innovation larger than this is implausible and not used, kN·m.
     pub max_torque_innovation_knm: f64,
@@ -595,7 +596,8 @@ pub struct EstimatorConfig {
     pub friction_scale_min: f64,
     /// Upper bound of the friction scale on μ_c and μ_s.
     pub friction_scale_max: f64,
-    /// WOB-offset adaptation time constant, s (0 = no adaptation).
+    /// WOB-offset adaptation time constant, s (0 = no adaptation): two hook-load low-pass stages
+    /// of half this each. 10 s: 0.5 kN RMS WOB error at 100 Hz on the calibration runs.
     pub wob_time_constant_s: f64,
     /// Bound on |WOB offset|, kN.
     pub max_wob_offset_kn: f64,
