@@ -10,6 +10,7 @@
 //!   [`crate::sources`]);
 //! * `drilltwin synth` — write a synthetic rig stream with its truth ([`crate::synth`]);
 //! * `drilltwin replay` / `drilltwin export` — re-run or export a recording ([`crate::replay`]);
+//! * `drilltwin evaluate` — estimator vs open loop against synthetic truth ([`crate::evaluate`]);
 //! * `drilltwin bench step|ipc` — step-time distribution (both solvers, paper + contact case) and
 //!   IPC round trip ([`crate::bench`]).
 //!
@@ -159,6 +160,18 @@ pub enum Command {
         /// Do not draw the PNG figures.
         #[arg(long)]
         no_plots: bool,
+        /// Drive the twin from a synthetic rig stream (truth twin with hidden parameters drawn
+        /// from --seed, sensor noise at --rate-hz); the twin corrects itself from the measured
+        /// torque and hook load unless estimator.enabled = false. Writes truth.csv beside
+        /// timeseries.csv.
+        #[arg(long)]
+        estimate: bool,
+        /// `--estimate`: sample rate of the synthetic stream, Hz.
+        #[arg(long, default_value_t = 100.0)]
+        rate_hz: f64,
+        /// `--estimate`: seed of the hidden parameters and the noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
     },
     /// Run the live soft sensor on a built-in synthetic rig stream of the configured well:
     /// kernel child process + host, as fast as possible; prints a summary.
@@ -279,6 +292,49 @@ pub enum Command {
         /// Relative perturbation of the truth twin's bit-rock parameters.
         #[arg(long, default_value_t = 0.0)]
         perturb: f64,
+        /// Also draw hidden truth parameters from the seed (issue 6 ranges: μ_c, μ_s, γ,
+        /// damping, WOB offset; printed to stderr).
+        #[arg(long)]
+        hidden: bool,
+    },
+    /// Measure the online estimator against truth twins with hidden parameters (and open loop).
+    Evaluate {
+        /// Configuration file (TOML); default: the embedded paper's case.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Cases with hidden-parameter draws (odd cases with the impact tool).
+        #[arg(long, default_value_t = 8)]
+        cases: usize,
+        /// Skip the three model-mismatch cases.
+        #[arg(long)]
+        no_mismatch: bool,
+        /// Seed of case 0 (evaluation: 1; the defaults were calibrated on 1000).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Simulated time per case, s.
+        #[arg(long, default_value_t = 120.0)]
+        duration: f64,
+        /// Convergence window excluded from the figures, s.
+        #[arg(long, default_value_t = 30.0)]
+        converge: f64,
+        /// Elements of the estimating twins (and of the truth unless mismatched).
+        #[arg(long, default_value_t = 64)]
+        elements: u32,
+        /// Time step of all twins, s.
+        #[arg(long, default_value_t = 1e-3)]
+        dt: f64,
+        /// Input rates, Hz (comma separated; each must divide 100).
+        #[arg(long, value_delimiter = ',', default_value = "100,1")]
+        rates: Vec<f64>,
+        /// Worker threads.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// Also write the results as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write each case's time series (truth, estimator, open loop) as CSV into this folder.
+        #[arg(long)]
+        dump: Option<PathBuf>,
     },
     /// Re-run a recording and compare against its estimates.
     Replay {
@@ -353,6 +409,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             quiet,
             no_plots,
+            estimate,
+            rate_hz,
+            seed,
         } => {
             let (mut cfg, origin) = config_file::load(config.as_deref())?;
             if let Some(d) = duration {
@@ -396,6 +455,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                     out: out.clone(),
                     quiet,
                     no_plots,
+                    estimate: estimate.then_some(crate::simulate::EstimateInput { rate_hz, seed }),
                 },
             )?;
             println!("{}", table(&runs));
@@ -436,6 +496,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                         duration_s: duration,
                         seed,
                         perturb,
+                        hidden: None,
                     },
                     out: Some(out),
                     wait: wait.strategy(),
@@ -551,13 +612,19 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             duration,
             seed,
             perturb,
+            hidden,
         } => {
             let (cfg, _) = load_compiled(config.as_deref())?;
+            let hidden = hidden.then(|| synth::Hidden::draw(seed));
+            if let Some(h) = &hidden {
+                eprintln!("synth: hidden truth parameters {h:?}");
+            }
             let o = SynthOptions {
                 rate_hz,
                 duration_s: duration.unwrap_or(cfg.sim.duration_s),
                 seed,
                 perturb,
+                hidden,
             };
             let s = match &out {
                 Some(p) => {
@@ -589,6 +656,52 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 }
             };
             eprintln!("synth: {} samples", s.samples);
+            Ok(())
+        }
+        Command::Evaluate {
+            config,
+            cases,
+            no_mismatch,
+            seed,
+            duration,
+            converge,
+            elements,
+            dt,
+            rates,
+            threads,
+            json,
+            dump,
+        } => {
+            let (cfg, _) = load_compiled(config.as_deref())?;
+            let o = crate::evaluate::EvalOptions {
+                cases,
+                mismatch: !no_mismatch,
+                seed,
+                duration_s: duration,
+                converge_s: converge,
+                elements,
+                dt_s: dt,
+                rates_hz: rates,
+                threads,
+                dump,
+            };
+            let t0 = std::time::Instant::now();
+            let r = crate::evaluate::evaluate(&cfg, &o)?;
+            println!("{}", crate::evaluate::table(&r));
+            println!(
+                "{} cases × {} rates, {} s each ({} s convergence), {} elements, dt {} s, {:.0} s wall",
+                crate::evaluate::cases(&o).len(),
+                o.rates_hz.len(),
+                o.duration_s,
+                o.converge_s,
+                o.elements,
+                o.dt_s,
+                t0.elapsed().as_secs_f64()
+            );
+            if let Some(p) = json {
+                std::fs::write(&p, serde_json::to_string_pretty(&r)?)
+                    .with_context(|| format!("cannot write {}", p.display()))?;
+            }
             Ok(())
         }
         Command::Replay {

@@ -12,10 +12,12 @@
 //! | 2 + n | tool version string: u16 length, UTF-8 bytes |
 //! | 4 + m | config blob (postcard bytes of the run's config, opaque here): u32 length, bytes |
 //! | 8 | 64-bit FNV-1a hash of the config blob ([`drilltwin_shared::config::fnv1a64`], the same hash as `Config::hash64`) |
-//! | 1 (+ 13) | version ≥ 2: runner options present (1) or not (0); if present: u8 interpolation (1 hold, 2 linear), u32 publish interval in steps, u64 `f64::to_bits` of the gap that re-anchors the grid, s ([`RunnerOptions`]) |
+//! | 1 (+ 13) | runner options present (1) or not (0); if present: u8 interpolation (1 hold, 2 linear), u32 publish interval in steps, u64 `f64::to_bits` of the gap that re-anchors the grid, s ([`RunnerOptions`]) |
 //! | 4 | CRC32 of the header bytes after the magic, up to and including the previous field |
 //!
-//! Version 1 files (no runner options) are still read; their [`Header::runner`] is `None`.
+//! Version 1 (no runner options) and 2 (runner options, `Estimate` v1) files are refused with
+//! [`RecordError::UnsupportedVersion`]: their payloads use the layouts from before the
+//! estimator (see [`FORMAT_VERSION_V1`]).
 //! The wait strategy (busy-poll, spin-then-block) is not recorded: it changes when estimates
 //! arrive, never their values.
 //!
@@ -43,9 +45,13 @@ use thiserror::Error;
 
 /// The first 8 bytes of every recording.
 pub const MAGIC: [u8; 8] = *b"DTWINREC";
-/// The format version this build writes (it reads this one and [`FORMAT_VERSION_V1`]).
-pub const FORMAT_VERSION: u16 = 2;
-/// The first format version (no runner options in the header), still read.
+/// The format version this build writes and reads: 3 = runner options in the header, records
+/// with `Estimate` v2 (the estimator fields) and a config with the `[estimator]` section.
+pub const FORMAT_VERSION: u16 = 3;
+/// The oldest format whose header layout this build still parses: 1 (no runner options).
+/// Versions 1 and 2 parse but are refused ([`RecordError::UnsupportedVersion`]): their records
+/// and config blobs are postcard of the older `Estimate` / `Config` layouts, which this build
+/// cannot decode. Re-run them with the build that wrote them (`Header::tool_version`).
 pub const FORMAT_VERSION_V1: u16 = 1;
 /// Default limit on a record's payload length, bytes (1 MiB).
 pub const DEFAULT_MAX_RECORD_LEN: u32 = 1 << 20;
@@ -175,7 +181,7 @@ impl Header {
         let mut b2 = [0u8; 2];
         hr.exact(&mut b2, true)?;
         let version = u16::from_le_bytes(b2);
-        if version != FORMAT_VERSION && version != FORMAT_VERSION_V1 {
+        if version != FORMAT_VERSION {
             return Err(RecordError::UnsupportedVersion {
                 found: version,
                 supported: FORMAT_VERSION,
@@ -859,7 +865,7 @@ mod tests {
             health: Health((i as u32) & 0x7ff),
             sweeps: (i % 50) as u32,
             stuck: i.is_multiple_of(3) as u8,
-            _pad: [0; 7],
+            ..Estimate::default()
         }
     }
 
@@ -1137,13 +1143,13 @@ mod tests {
     }
 
     #[test]
-    fn version_1_files_are_still_read_and_version_2_keeps_the_runner_options() {
+    fn version_3_keeps_the_runner_options_and_older_versions_are_refused() {
         let runner = RunnerOptions {
             interp: 1,
             publish_every: 7,
             max_gap_s_bits: 60.0f64.to_bits(),
         };
-        // Version 2 with and without runner options.
+        // Version 3 with and without runner options.
         for r in [Some(runner), None] {
             let h = header().with_runner(r);
             let mut w = RecordWriter::new(Vec::new(), &h).unwrap();
@@ -1156,7 +1162,8 @@ mod tests {
             let recs: Vec<Record> = rd.map(|x| x.unwrap()).collect();
             assert_eq!(recs, [mixed(0)]);
         }
-        // A version 1 file, byte for byte as the first format wrote it.
+        // A version 1 file, byte for byte as the first format wrote it, and a version 2 header:
+        // their payloads are the pre-estimator layouts, so both are refused by version.
         let mut v1 = Vec::new();
         v1.extend_from_slice(&MAGIC);
         v1.extend_from_slice(&1u16.to_le_bytes());
@@ -1172,16 +1179,17 @@ mod tests {
         let mut h1 = Header::new("drilltwin 0.1.0", cfg.to_vec());
         h1.version = FORMAT_VERSION_V1;
         assert_eq!(h1.encode().unwrap(), v1, "v1 encoding is unchanged");
-        let payload = postcard::to_stdvec(&mixed(1)).unwrap();
-        v1.extend_from_slice(&(payload.len() as u32).to_le_bytes());
-        v1.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
-        v1.extend_from_slice(&payload);
-        let rd = RecordReader::new(&v1[..]).unwrap();
-        assert_eq!(rd.header().version, 1);
-        assert_eq!(rd.header().runner, None);
-        assert_eq!(rd.header().config, cfg);
-        let recs: Vec<Record> = rd.map(|x| x.unwrap()).collect();
-        assert_eq!(recs, [mixed(1)]);
+        let mut h2 = header().with_runner(Some(runner));
+        h2.version = 2;
+        for (old, bytes) in [(1u16, v1), (2, h2.encode().unwrap())] {
+            match RecordReader::new(&bytes[..]) {
+                Err(e @ RecordError::UnsupportedVersion { found, supported }) => {
+                    assert_eq!((found, supported), (old, FORMAT_VERSION));
+                    assert!(e.to_string().contains(&format!("version {old}")), "{e}");
+                }
+                other => panic!("version {old}: {other:?}"),
+            }
+        }
         // A bad runner flag is a header error naming the field.
         let mut b = header().encode().unwrap();
         let at = b.len() - 5;
