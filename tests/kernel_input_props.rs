@@ -471,9 +471,21 @@ fn one_case(
 
 #[test]
 fn arbitrary_input_streams_are_flagged_and_recovered_from() {
+    // With the online estimator off (bit-exact comparison against the reference in exact
+    // cases) and on, the default (the observer reacts to the torque and hook-load channels'
+    // values and validity, so only finiteness and the health properties are asserted).
     big_stack(|| {
+        for estimator in [false, true] {
+            input_streams(estimator);
+        }
+    });
+}
+
+fn input_streams(estimator: bool) {
+    {
         let mut cfg = Config::paper(true);
         cfg.sim.elements = N as u32;
+        cfg.estimator.enabled = estimator;
         let lim = limits(&cfg);
         let mut template = twin::<N>(&cfg);
         let dt = template.dt();
@@ -502,10 +514,10 @@ fn arbitrary_input_streams_are_flagged_and_recovered_from() {
         );
         let strategy = (any::<bool>(), proptest::collection::vec(item(), 1..=64));
         let result = runner.run(&strategy, |(exact, stream)| {
-            one_case(&template, &reference, lim, exact, &stream)
+            one_case(&template, &reference, lim, exact && !estimator, &stream)
         });
         if let Err(e) = result {
-            panic!("{e}");
+            panic!("estimator {estimator}: {e}");
         }
-    });
+    }
 }

@@ -1034,7 +1034,9 @@ impl<const N: usize> Twin<N> {
         let mut est = Estimate {
             time_s: self.time,
             input_time_s: input_time,
-            surface_speed_rad_s: omega,
+            // The measured speed accepted (or held) this step; the twin's top turns at this
+            // plus the observer's `speed_correction_rad_s`.
+            surface_speed_rad_s: self.last_good.surface_speed_rad_s,
             hwdp_top_speed_rad_s: speed(self, self.model.hwdp_top),
             bha_top_speed_rad_s: speed(self, self.model.bha_top),
             bit_speed_rad_s: bit_speed,

@@ -141,7 +141,8 @@ pub struct Estimate {
     pub time_s: f64,
     /// Time stamp of the input this step consumed, s.
     pub input_time_s: f64,
-    /// Top-drive speed used, rad/s.
+    /// Measured top-drive speed accepted this step (the held value if the sample's was
+    /// rejected), rad/s. The twin's top node turns at this plus `speed_correction_rad_s`.
     pub surface_speed_rad_s: f64,
     /// Speed at the top of the HWDP, rad/s.
     pub hwdp_top_speed_rad_s: f64,
