@@ -294,26 +294,8 @@ impl Oracle {
     }
 }
 
-fn fields(e: &Estimate) -> [f64; 17] {
-    [
-        e.time_s,
-        e.input_time_s,
-        e.surface_speed_rad_s,
-        e.hwdp_top_speed_rad_s,
-        e.bha_top_speed_rad_s,
-        e.bit_speed_rad_s,
-        e.bit_angular_accel_rad_s2,
-        e.bit_twist_rad,
-        e.bit_torque_nm,
-        e.bit_force_n,
-        e.bit_axial_velocity_m_s,
-        e.surface_torque_nm,
-        e.hook_load_n,
-        e.max_contact_force_n,
-        e.max_contact_depth_m,
-        e.severity,
-        e.residual,
-    ]
+fn fields(e: &Estimate) -> [f64; drilltwin::shared::wire::ESTIMATE_F64_FIELDS] {
+    e.f64_fields()
 }
 
 /// Warm-up of good input before the stream starts, steps (0.5 s: rotating, bit slipping).

@@ -363,27 +363,7 @@ fn bytes(e: &drilltwin::kernel::Estimate) -> Vec<u8> {
 }
 
 fn all_finite(e: &drilltwin::kernel::Estimate) -> bool {
-    [
-        e.time_s,
-        e.input_time_s,
-        e.surface_speed_rad_s,
-        e.hwdp_top_speed_rad_s,
-        e.bha_top_speed_rad_s,
-        e.bit_speed_rad_s,
-        e.bit_angular_accel_rad_s2,
-        e.bit_twist_rad,
-        e.bit_torque_nm,
-        e.bit_force_n,
-        e.bit_axial_velocity_m_s,
-        e.surface_torque_nm,
-        e.hook_load_n,
-        e.max_contact_force_n,
-        e.max_contact_depth_m,
-        e.severity,
-        e.residual,
-    ]
-    .iter()
-    .all(|x| x.is_finite())
+    e.f64_fields().iter().all(|x| x.is_finite())
 }
 
 /// Item 9: a stream with NaN, ±inf, negative and absurd values never panics, never yields a

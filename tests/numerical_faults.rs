@@ -18,27 +18,7 @@ use drilltwin::shared::config::{Initial, Solver};
 use drilltwin::shared::wire::Channels;
 
 fn finite(e: &Estimate) -> bool {
-    [
-        e.time_s,
-        e.input_time_s,
-        e.surface_speed_rad_s,
-        e.hwdp_top_speed_rad_s,
-        e.bha_top_speed_rad_s,
-        e.bit_speed_rad_s,
-        e.bit_angular_accel_rad_s2,
-        e.bit_twist_rad,
-        e.bit_torque_nm,
-        e.bit_force_n,
-        e.bit_axial_velocity_m_s,
-        e.surface_torque_nm,
-        e.hook_load_n,
-        e.max_contact_force_n,
-        e.max_contact_depth_m,
-        e.severity,
-        e.residual,
-    ]
-    .iter()
-    .all(|x| x.is_finite())
+    e.f64_fields().iter().all(|x| x.is_finite())
 }
 
 /// Step with good input on every channel (so clean health is `0`, contact aside).

@@ -254,27 +254,9 @@ pub const INPUT_FLAGS: u32 = Health::INPUT_REJECTED
     | Health::HELD_HOOK_LOAD
     | Health::HELD_TOOL;
 
-/// Every `f64` field of an estimate.
-pub fn estimate_fields(e: &Estimate) -> [f64; 17] {
-    [
-        e.time_s,
-        e.input_time_s,
-        e.surface_speed_rad_s,
-        e.hwdp_top_speed_rad_s,
-        e.bha_top_speed_rad_s,
-        e.bit_speed_rad_s,
-        e.bit_angular_accel_rad_s2,
-        e.bit_twist_rad,
-        e.bit_torque_nm,
-        e.bit_force_n,
-        e.bit_axial_velocity_m_s,
-        e.surface_torque_nm,
-        e.hook_load_n,
-        e.max_contact_force_n,
-        e.max_contact_depth_m,
-        e.severity,
-        e.residual,
-    ]
+/// Every `f64` field of an estimate ([`Estimate::f64_fields`]).
+pub fn estimate_fields(e: &Estimate) -> [f64; drilltwin_shared::wire::ESTIMATE_F64_FIELDS] {
+    e.f64_fields()
 }
 
 static STEPS: AtomicU64 = AtomicU64::new(0);

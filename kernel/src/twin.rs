@@ -1161,27 +1161,7 @@ impl<const N: usize> Twin<N> {
 
 /// Every `f64` of an estimate finite?
 fn estimate_finite(e: &Estimate) -> bool {
-    let acc = [
-        e.time_s,
-        e.input_time_s,
-        e.surface_speed_rad_s,
-        e.hwdp_top_speed_rad_s,
-        e.bha_top_speed_rad_s,
-        e.bit_speed_rad_s,
-        e.bit_angular_accel_rad_s2,
-        e.bit_twist_rad,
-        e.bit_torque_nm,
-        e.bit_force_n,
-        e.bit_axial_velocity_m_s,
-        e.surface_torque_nm,
-        e.hook_load_n,
-        e.max_contact_force_n,
-        e.max_contact_depth_m,
-        e.severity,
-        e.residual,
-    ]
-    .iter()
-    .fold(0.0, |acc, x| acc + x * 0.0);
+    let acc = e.f64_fields().iter().fold(0.0, |acc, x| acc + x * 0.0);
     acc == 0.0
 }
 

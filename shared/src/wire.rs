@@ -197,6 +197,46 @@ pub struct Estimate {
     pub _pad: [u8; 6],
 }
 
+/// Number of `f64` fields of [`Estimate`].
+pub const ESTIMATE_F64_FIELDS: usize = 23;
+
+impl Estimate {
+    /// Every `f64` field, in declaration order: the one list that finiteness checks (the
+    /// kernel's recovery, the fuzz targets, the tests) iterate, so a new field cannot be missed.
+    pub fn f64_fields(&self) -> [f64; ESTIMATE_F64_FIELDS] {
+        [
+            self.time_s,
+            self.input_time_s,
+            self.surface_speed_rad_s,
+            self.hwdp_top_speed_rad_s,
+            self.bha_top_speed_rad_s,
+            self.bit_speed_rad_s,
+            self.bit_angular_accel_rad_s2,
+            self.bit_twist_rad,
+            self.bit_torque_nm,
+            self.bit_force_n,
+            self.bit_axial_velocity_m_s,
+            self.surface_torque_nm,
+            self.hook_load_n,
+            self.max_contact_force_n,
+            self.max_contact_depth_m,
+            self.severity,
+            self.residual,
+            self.torque_innovation_nm,
+            self.torque_innovation_rms_nm,
+            self.hook_load_innovation_n,
+            self.speed_correction_rad_s,
+            self.friction_scale,
+            self.wob_offset_n,
+        ]
+    }
+}
+
+// The f64 fields plus health (4), sweeps (4), stuck, estimator and the padding (8): a new
+// field of any type breaks this and must be added to `f64_fields` if it is an f64.
+const _: () =
+    assert!(core::mem::size_of::<Estimate>() == ESTIMATE_F64_FIELDS * 8 + 4 + 4 + 1 + 1 + 6);
+
 /// Bits of [`Estimate::estimator`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct EstimatorFlags;
