@@ -363,9 +363,11 @@ fn ctrl_c_of_drilltwin_run_stops_kernel_child_and_host_cleanly() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("o");
     let cfg = dir.path().join("mid.toml");
+    // 256 elements at dt 1e-4: several seconds of wall time even on an idle machine, so the
+    // run is still streaming when the signal comes (32 elements finished 60 s in 0.8 s).
     std::fs::write(
         &cfg,
-        "[sim]\nelements = 32\ndt_s = 1.0e-4\noutput_hz = 200.0\n[tool]\nenabled = false\n",
+        "[sim]\nelements = 256\ndt_s = 1.0e-4\noutput_hz = 200.0\n[tool]\nenabled = false\n",
     )
     .unwrap();
     let mut p = Proc::spawn_group(
@@ -375,7 +377,7 @@ fn ctrl_c_of_drilltwin_run_stops_kernel_child_and_host_cleanly() {
             "--config",
             cfg.to_str().unwrap(),
             "--duration",
-            "60",
+            "600",
             "--out",
             out.to_str().unwrap(),
         ],

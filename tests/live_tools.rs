@@ -59,11 +59,13 @@ fn run_smoke_with_the_embedded_default() {
 #[test]
 fn run_restarts_a_killed_kernel_child_and_the_host_reconnects() {
     let dir = tempfile::tempdir().unwrap();
-    // dt 1e-4 with 32 elements: ~10 s of rig time takes a couple of seconds.
+    // dt 1e-4 with 256 elements: 60 s of rig time takes several seconds even on an idle
+    // machine, so the kernel is still stepping when it is killed (32 elements finished 30 s
+    // in well under a second once the direct step became one pass).
     let cfg = dir.path().join("mid.toml");
     std::fs::write(
         &cfg,
-        "[sim]\nelements = 32\ndt_s = 1.0e-4\noutput_hz = 200.0\n[tool]\nenabled = false\n",
+        "[sim]\nelements = 256\ndt_s = 1.0e-4\noutput_hz = 200.0\n[tool]\nenabled = false\n",
     )
     .unwrap();
     let mut p = Proc::spawn(
@@ -73,7 +75,7 @@ fn run_restarts_a_killed_kernel_child_and_the_host_reconnects() {
             "--config",
             cfg.to_str().unwrap(),
             "--duration",
-            "30",
+            "60",
             "--out",
             dir.path().join("o").to_str().unwrap(),
         ],
@@ -99,13 +101,13 @@ fn run_restarts_a_killed_kernel_child_and_the_host_reconnects() {
     assert!(st.success(), "{}\n{so}", p.stderr_text());
     assert!(so.contains("kernel restarts 1"), "{so}");
     let acc = accounting(&so);
-    assert_eq!(num_after(&acc, "sent "), 3001);
+    assert_eq!(num_after(&acc, "sent "), 6001);
     assert_eq!(num_after(&acc, "unacknowledged "), 0);
     assert_eq!(num_after(&acc, "lost "), 0);
     // The kernel is restarted at once (no wait for the host's peer timeout), and nothing its
     // predecessor consumed is counted as dropped by the new one.
     assert_eq!(num_after(&acc, "| dropped "), 0, "{acc}");
-    assert_eq!(num_after(&acc, "consumed "), 3001, "{acc}");
+    assert_eq!(num_after(&acc, "consumed "), 6001, "{acc}");
     assert_eq!(num_after(&acc, "unaccounted "), 0, "{acc}");
 }
 
