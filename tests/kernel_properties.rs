@@ -179,6 +179,60 @@ fn node_iteration_stops_at_the_bound_and_flags() {
     });
 }
 
+/// Item 3 in the harshest contact regime we know: a 20 mm eccentric BHA started from the
+/// steady state with its top node thrown into the wall settles into heavy, partly rolling
+/// contact (up to ≈ 1 MN, contact points inside the friction band, nodes arriving at the wall
+/// with the dashpot active). Solving torsion and lateral one after the other, the direct
+/// solver left 63 % of these steps unconverged even with 30 iterations (the friction flipped
+/// sign from pass to pass); the coupled 5×5 contact chain with its two safeguards
+/// (kernel/src/solver/direct.rs) must converge on every step at dt = 0.1 ms and on all but a
+/// handful at the default 1 ms (≤ 0.2 %; 10 of 10^4 measured when this test was written),
+/// within the default bound of 8 iterations.
+#[test]
+fn direct_converges_in_heavy_rolling_contact() {
+    big_stack(|| {
+        for (dt, steps, max_unconverged) in [(1e-4, 60_000u64, 0usize), (1e-3, 10_000, 20)] {
+            let mut cfg = Config::paper(true);
+            cfg.sim.elements = 64;
+            cfg.sim.dt_s = dt;
+            cfg.sim.initial = drilltwin::shared::config::Initial::Steady;
+            for s in cfg.string.sections.iter_mut() {
+                if s.kind.is_bha() {
+                    s.eccentricity_mm = 20.0;
+                }
+            }
+            let mut t = twin::<64>(&cfg);
+            let i = t.model().bha_top.expect("paper BHA");
+            let r = t.model().wall[i].expect("wall").clearance + 1e-3;
+            t.perturb_lateral(i, [r, 0.0], [0.5, 0.0]);
+            let es = run(&mut t, steps, OMEGA, 140e3, true, 1);
+            let unconverged = es
+                .iter()
+                .filter(|e| e.health.has(Health::NOT_CONVERGED))
+                .count();
+            let heavy = es
+                .iter()
+                .filter(|e| e.max_contact_force_n > 300e3)
+                .count();
+            let mean_iterations =
+                es.iter().map(|e| f64::from(e.sweeps)).sum::<f64>() / es.len() as f64;
+            println!(
+                "dt {dt}: {unconverged} of {steps} steps unconverged, {heavy} with > 300 kN \
+                 contact, mean iterations {mean_iterations:.2}"
+            );
+            assert!(
+                heavy > es.len() / 4,
+                "the regime must be heavy contact: {heavy} of {}",
+                es.len()
+            );
+            assert!(
+                unconverged <= max_unconverged,
+                "dt {dt}: {unconverged} of {steps} steps unconverged"
+            );
+        }
+    });
+}
+
 /// Item 5: a node pushed past its clearance gets the Hertz force, friction opposes sliding, and
 /// the node does not tunnel through the wall.
 #[test]

@@ -26,7 +26,7 @@ use crate::estimator::Severity;
 use crate::model::Model;
 use crate::newmark::Newmark;
 use crate::observer::{self, Observer};
-use crate::solver::{Blocks, Chain, Factor, M4, V4, thomas};
+use crate::solver::{Blocks, Chain, Factor, M4, M5, V4, thomas};
 
 /// Newmark state of a scalar DOF group.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -165,13 +165,17 @@ pub(crate) struct Work<const N: usize> {
     pub scratch_c: [f64; N],
     pub scratch_d: [f64; N],
     pub la_tmp: [V4; N],
-    pub la_dmod: [M4; N],
-    /// Torsional factorisation with the contact friction rates (rows from the first contact).
-    pub to_fmod: Factor<N>,
+    /// Inverse Schur complements of the coupled torsion + lateral 5×5 block chain from the
+    /// first wall-contact row down (direct solver with contact, [`crate::solver::direct`]).
+    pub co_sinv: [M5; N],
+    /// Per node, how the last two iterates of the direct solver's contact Newton differ
+    /// ([`crate::solver::direct::FRICTION_FLIP`], [`crate::solver::direct::ENTERED`]): the next
+    /// linearisation is safeguarded accordingly.
+    pub contact_change: [u8; N],
     /// The step whose lateral factorisation `la_sinv`/`la_w` holds (direct solver).
     pub factored_step: u64,
-    /// First row of `la_sinv`/`la_w` factored with contact tangents (N: none, the stored
-    /// factorisation is this step's constant matrix).
+    /// First row from which `la_sinv`/`la_w` do not hold this step's constant lateral matrix
+    /// (below it the direct solver used the coupled contact chain); N: all rows valid.
     pub la_fact_from: usize,
     pub la_sinv: [M4; N],
     pub la_w: [M4; N],
@@ -292,11 +296,8 @@ impl<const N: usize> Twin<N> {
                 scratch_c: [0.0; N],
                 scratch_d: [0.0; N],
                 la_tmp: [V4::zeros(); N],
-                la_dmod: [M4::zeros(); N],
-                to_fmod: Factor {
-                    inv: [0.0; N],
-                    cp: [0.0; N],
-                },
+                co_sinv: [M5::zeros(); N],
+                contact_change: [0; N],
                 factored_step: u64::MAX,
                 la_fact_from: N,
                 la_sinv: [M4::zeros(); N],

@@ -16,6 +16,11 @@ use nalgebra::{SMatrix, SVector};
 pub type V4 = SVector<f64, 4>;
 /// Lateral node block.
 pub type M4 = SMatrix<f64, 4, 4>;
+/// Coupled torsion + lateral node vector `[φ, v, w, θy, θz]` (a wall-contact row of the direct
+/// solver, where the friction couples the spin and the lateral motion).
+pub type V5 = SVector<f64, 5>;
+/// Coupled torsion + lateral node block.
+pub type M5 = SMatrix<f64, 5, 5>;
 
 /// A symmetric scalar tridiagonal matrix over the N free nodes. `o[i]` couples node `i − 1` and
 /// node `i`; `o[0]` couples node 0 to the (prescribed) wellhead and is kept for reactions.
@@ -299,8 +304,21 @@ pub fn block_factor_from<const N: usize>(
     w: &mut [M4; N],
     first: usize,
 ) -> bool {
+    block_factor_rows(d, o, sinv, w, first, N)
+}
+
+/// [`block_factor_from`] of rows `first..end` only (`end` ≤ N): the rows above a coupled
+/// wall-contact part of the chain (see [`direct`]).
+pub fn block_factor_rows<const N: usize>(
+    d: &[M4; N],
+    o: &[M4; N],
+    sinv: &mut [M4; N],
+    w: &mut [M4; N],
+    first: usize,
+    end: usize,
+) -> bool {
     let mut ok = true;
-    for i in first..N {
+    for i in first..end.min(N) {
         let s = if i == 0 {
             d[0]
         } else {
