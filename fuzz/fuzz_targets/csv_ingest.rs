@@ -1,7 +1,9 @@
 //! CSV ingest: arbitrary bytes as a CSV file (first byte: strict / delimiter / an optional
-//! column-mapping TOML before a NUL byte). Asserted: no panic; the row accounting adds up;
-//! sample sequence numbers count from 0; every time stamp and every valid channel value is
-//! finite; heap use stays proportional to the input.
+//! column-mapping TOML before a NUL byte / a small line limit of 64–1024 bytes instead of the
+//! default 64 KiB). Asserted: no panic; the row accounting adds up; sample sequence numbers
+//! count from 0; every time stamp and every valid channel value is finite; heap use is bounded
+//! by a constant that depends on the line limit, not on the input's size (256 KiB + 64 B per
+//! byte of the limit, or of the input when that is shorter).
 #![no_main]
 
 use drilltwin_fuzz::{Bytes, HeapProbe, TrackingAlloc};
@@ -21,6 +23,10 @@ fuzz_target!(|data: &[u8]| {
         delimiter: if mode & 2 == 2 { b';' } else { b',' },
         ..CsvOptions::default()
     };
+    if mode & 8 == 8 {
+        opts.max_line_bytes = 64 * (1 + usize::from(mode >> 4));
+    }
+    let limit = opts.max_line_bytes;
     if mode & 4 == 4
         && let Some(i) = rest.iter().position(|&c| c == 0)
     {
@@ -58,8 +64,8 @@ fuzz_target!(|data: &[u8]| {
     }
     let heap = probe.finish();
     assert!(
-        heap.peak_above_start <= 256 * 1024 + 64 * rest.len(),
-        "heap {heap:?} for {} bytes",
+        heap.peak_above_start <= 256 * 1024 + 64 * rest.len().min(limit),
+        "heap {heap:?} for {} bytes, line limit {limit}",
         rest.len()
     );
 });

@@ -34,6 +34,17 @@
 //! value and marks the channel invalid; the row is still used. A row without a usable time, or
 //! with the wrong number of fields, is skipped. Everything is counted in [`CsvStats`]; in
 //! [strict](CsvOptions::strict) mode the first problem ends the iteration with an error.
+//!
+//! # Memory bound
+//!
+//! The reader holds one record at a time. A record longer than
+//! [`CsvOptions::max_line_bytes`] (a line, or the lines of one quoted field that spans line
+//! breaks) ends the reading with [`CsvError::LineTooLong`], in strict mode and not: the bytes
+//! are counted as they arrive, under the `csv` crate's buffer, so an over-long record is never
+//! buffered beyond the limit (plus the 8 KiB read buffer). It is fatal for the file because
+//! there is no sound place to resynchronise: inside an unterminated quoted field every later
+//! line break belongs to the field. The over-long record counts as one skipped row
+//! ([`CsvStats::rows_skipped`]); the rows after it are not read.
 
 use std::collections::{BTreeMap, VecDeque};
 use std::fs::File;
@@ -52,6 +63,9 @@ use super::{Channel, ChannelUpdate, clip, push_bounded};
 
 /// Longest cell text quoted in a diagnostic.
 const QUOTE_MAX: usize = 48;
+/// Longest header text quoted in a per-row diagnostic (so that the kept diagnostics stay small
+/// whatever the header's length).
+const HEADER_QUOTE_MAX: usize = 128;
 
 /// Error reading CSV surface data or its mapping file.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -127,6 +141,17 @@ pub enum CsvError {
         /// Header text of the time column.
         column: String,
     },
+    /// A record (line) longer than [`CsvOptions::max_line_bytes`]: fatal, the rest of the file
+    /// is not read (see the module docs, *Memory bound*).
+    #[error(
+        "line {line}: line longer than the limit of {limit_bytes} bytes; the rest of the file is not read"
+    )]
+    LineTooLong {
+        /// Line number (1-based) on which the over-long record starts.
+        line: u64,
+        /// The limit, bytes.
+        limit_bytes: usize,
+    },
     /// A row with the wrong number of fields (row skipped).
     #[error("line {line}: {found} fields, header has {expected} (row skipped)")]
     FieldCount {
@@ -141,6 +166,15 @@ pub enum CsvError {
 
 impl CsvError {
     fn from_csv(e: &::csv::Error) -> Self {
+        if let ::csv::ErrorKind::Io(io) = e.kind()
+            && let Some(LineTooLong { line, limit_bytes }) =
+                io.get_ref().and_then(|x| x.downcast_ref::<LineTooLong>())
+        {
+            return CsvError::LineTooLong {
+                line: *line,
+                limit_bytes: *limit_bytes,
+            };
+        }
         let line = e.position().map_or(0, ::csv::Position::line);
         CsvError::Csv {
             line,
@@ -354,7 +388,19 @@ pub struct CsvOptions {
     pub null_values: Vec<f64>,
     /// How many recent diagnostics to keep.
     pub max_diagnostics: usize,
+    /// Longest line accepted, bytes, not counting its line terminator (`\n`, `\r` or `\r\n`);
+    /// a line break inside a quoted field does not end the line, so this bounds the length of
+    /// one CSV record. A longer one ends the reading with [`CsvError::LineTooLong`] (module
+    /// docs, *Memory bound*). Default [`DEFAULT_MAX_LINE_BYTES`].
+    pub max_line_bytes: usize,
 }
+
+/// Default [`CsvOptions::max_line_bytes`]: 64 KiB. Real rig CSV rows are below 1 KiB (a time
+/// stamp and a few dozen numeric channels of ≤ 20 characters each; even a 200-column export is
+/// ≈ 4 KiB), so 64 KiB leaves a factor ≥ 16 for wide exports and long headers, while the memory
+/// one record can take stays bounded (the record and its field index: a few hundred KiB at
+/// most, whatever the file).
+pub const DEFAULT_MAX_LINE_BYTES: usize = 64 * 1024;
 
 impl Default for CsvOptions {
     fn default() -> Self {
@@ -367,6 +413,7 @@ impl Default for CsvOptions {
                 .to_vec(),
             null_values: vec![-9999.0, -999.25],
             max_diagnostics: 64,
+            max_line_bytes: DEFAULT_MAX_LINE_BYTES,
         }
     }
 }
@@ -388,6 +435,118 @@ pub struct CsvStats {
     pub cells_bad: u64,
 }
 
+/// The payload of the I/O error [`LineBound`] returns (turned into [`CsvError::LineTooLong`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+#[error("line {line}: line longer than {limit_bytes} bytes")]
+struct LineTooLong {
+    line: u64,
+    limit_bytes: usize,
+}
+
+/// Where [`LineBound`] is in the CSV syntax: the states of `csv-core`'s reader (quote `"`,
+/// doubled quotes, no escape, no comments) that decide whether a line break ends the record.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Quoting {
+    /// At the start of a field (or of a record): a `"` opens a quoted field.
+    FieldStart,
+    /// In an unquoted field: a `"` is literal.
+    Unquoted,
+    /// In a quoted field: line breaks and delimiters are part of the field.
+    Quoted,
+    /// Just after a `"` in a quoted field: `""` is a literal quote, anything else closes it.
+    QuoteInQuoted,
+}
+
+/// A [`Read`] adapter under the `csv` reader that counts the bytes of the current record (since
+/// the last line terminator outside quotes) and fails with [`LineTooLong`] when it would exceed
+/// the limit. The bytes before the overflow are returned first, so every complete record
+/// before the over-long one is parsed; then every read fails.
+struct LineBound<R> {
+    inner: R,
+    limit: usize,
+    delimiter: u8,
+    state: Quoting,
+    /// Bytes of the current record so far.
+    len: usize,
+    /// Physical line (1-based, counting `\n`) of the next byte.
+    line: u64,
+    /// Line on which the current record started.
+    record_line: u64,
+    /// Set once the limit was exceeded.
+    failed: Option<LineTooLong>,
+}
+
+impl<R> LineBound<R> {
+    fn new(inner: R, limit: usize, delimiter: u8) -> Self {
+        Self {
+            inner,
+            limit,
+            delimiter,
+            state: Quoting::FieldStart,
+            len: 0,
+            line: 1,
+            record_line: 1,
+            failed: None,
+        }
+    }
+
+    /// Account for one byte; `false` if it makes the record too long (the byte is not taken).
+    fn take(&mut self, c: u8) -> bool {
+        let term = c == b'\n' || c == b'\r';
+        let ends_record = term && self.state != Quoting::Quoted;
+        if ends_record {
+            self.state = Quoting::FieldStart;
+            self.len = 0;
+        } else {
+            if self.len == self.limit {
+                self.failed = Some(LineTooLong {
+                    line: self.record_line,
+                    limit_bytes: self.limit,
+                });
+                return false;
+            }
+            if self.len == 0 {
+                self.record_line = self.line;
+            }
+            self.len += 1;
+            self.state = match self.state {
+                Quoting::FieldStart if c == b'"' => Quoting::Quoted,
+                Quoting::Quoted if c == b'"' => Quoting::QuoteInQuoted,
+                Quoting::Quoted => Quoting::Quoted,
+                Quoting::QuoteInQuoted if c == b'"' => Quoting::Quoted,
+                _ if c == self.delimiter => Quoting::FieldStart,
+                _ => Quoting::Unquoted,
+            };
+        }
+        if c == b'\n' {
+            self.line += 1;
+        }
+        true
+    }
+
+    fn error(e: LineTooLong) -> std::io::Error {
+        std::io::Error::new(std::io::ErrorKind::InvalidData, e)
+    }
+}
+
+impl<R: Read> Read for LineBound<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if let Some(e) = self.failed {
+            return Err(Self::error(e));
+        }
+        let n = self.inner.read(buf)?;
+        for (i, &c) in buf[..n].iter().enumerate() {
+            if !self.take(c) {
+                return match (i, self.failed) {
+                    (0, Some(e)) => Err(Self::error(e)),
+                    _ => Ok(i),
+                };
+            }
+        }
+        Ok(n)
+    }
+}
+
 #[derive(Debug, Clone)]
 struct Column {
     index: usize,
@@ -402,7 +561,7 @@ struct Column {
 /// Not strict: yields only `Ok` samples, except a fatal I/O error (yielded once, then the end).
 /// Strict: the first problem is yielded as `Err` and ends the iteration.
 pub struct CsvSurfaceReader<R> {
-    rdr: ::csv::Reader<R>,
+    rdr: ::csv::Reader<LineBound<R>>,
     opts: CsvOptions,
     headers: Vec<String>,
     time_index: usize,
@@ -436,7 +595,7 @@ impl<R: Read> CsvSurfaceReader<R> {
             .delimiter(opts.delimiter)
             .flexible(true)
             .trim(::csv::Trim::All)
-            .from_reader(inner);
+            .from_reader(LineBound::new(inner, opts.max_line_bytes, opts.delimiter));
         let headers: Vec<String> = rdr
             .headers()
             .map_err(|e| CsvError::from_csv(&e))?
@@ -531,10 +690,11 @@ impl<R: Read> CsvSurfaceReader<R> {
         push_bounded(&mut self.diags, self.opts.max_diagnostics, e);
     }
 
+    /// The time column's header, clipped for a diagnostic.
     fn time_header(&self) -> String {
         self.headers
             .get(self.time_index)
-            .cloned()
+            .map(|h| clip(h, HEADER_QUOTE_MAX))
             .unwrap_or_default()
     }
 
@@ -637,7 +797,7 @@ impl<R: Read> CsvSurfaceReader<R> {
                     self.stats.cells_bad += 1;
                     problems.push(CsvError::BadValue {
                         line,
-                        column: c.header.clone(),
+                        column: clip(&c.header, HEADER_QUOTE_MAX),
                         value: clip(cell, QUOTE_MAX),
                     });
                 }
@@ -1141,6 +1301,165 @@ mod tests {
         assert!(close(v[1].bit_depth_m, 8000.5 * 0.3048));
         assert!(close(v[1].flow_in_m3_s, 600.0 * 3.785_411_784e-3 / 60.0));
         assert_eq!(v[1].valid.0, Channels::ALL & !Channels::TOOL);
+    }
+
+    fn with_limit(limit: usize) -> CsvOptions {
+        CsvOptions {
+            max_line_bytes: limit,
+            ..CsvOptions::default()
+        }
+    }
+
+    #[test]
+    fn line_at_the_limit_is_accepted_one_byte_over_is_fatal() {
+        let header = "t_s,surface_rpm,comment";
+        let row = |len: usize| {
+            let mut r = String::from("1,60,");
+            r.push_str(&"x".repeat(len - r.len()));
+            r
+        };
+        let limit = 100;
+        for (term, n) in [("\n", 1), ("\r\n", 2), ("", 0)] {
+            // At the limit (the terminator not counted): read, also at the end of the file.
+            let text = format!("{header}\n0,60,a\n{}{term}", row(limit));
+            let (v, st, d) = read(&text, with_limit(limit));
+            assert!(d.is_empty(), "{d:?}");
+            assert_eq!((v.len(), st.rows_ok), (2, 2), "terminator {term:?}");
+
+            // One byte over: the row before it is read, then one error, then the end.
+            let text = format!("{header}\n0,60,a\n{}{term}2,60,b\n", row(limit + 1));
+            let mut r = CsvSurfaceReader::new(text.as_bytes(), with_limit(limit)).unwrap();
+            assert_eq!(r.next().unwrap().unwrap().source_time_s, 0.0);
+            let e = r.next().unwrap().unwrap_err();
+            assert_eq!(
+                e,
+                CsvError::LineTooLong {
+                    line: 3,
+                    limit_bytes: limit
+                }
+            );
+            assert_eq!(
+                e.to_string(),
+                "line 3: line longer than the limit of 100 bytes; the rest of the file is not read"
+            );
+            assert!(r.next().is_none());
+            assert_eq!(
+                *r.stats(),
+                CsvStats {
+                    rows: 2,
+                    rows_ok: 1,
+                    rows_skipped: 1,
+                    ..CsvStats::default()
+                },
+                "terminator {term:?} ({n} bytes)"
+            );
+        }
+        // Strict mode: the same error.
+        let text = format!("{header}\n{}\n", row(limit + 1));
+        let opts = CsvOptions {
+            strict: true,
+            ..with_limit(limit)
+        };
+        let v: Vec<_> = CsvSurfaceReader::new(text.as_bytes(), opts)
+            .unwrap()
+            .collect();
+        assert_eq!(
+            v,
+            vec![Err(CsvError::LineTooLong {
+                line: 2,
+                limit_bytes: limit
+            })]
+        );
+        // An over-long header.
+        let text = format!("t_s,{}\n0\n", "c".repeat(limit));
+        assert_eq!(
+            CsvSurfaceReader::new(text.as_bytes(), with_limit(limit)).err(),
+            Some(CsvError::LineTooLong {
+                line: 1,
+                limit_bytes: limit
+            })
+        );
+    }
+
+    #[test]
+    fn quoted_line_breaks_do_not_end_the_line() {
+        // A quoted field with line breaks is one record: its bytes count together, and the
+        // error names the line on which the record starts.
+        let limit = 40;
+        let field = format!("\"{}\"", "ab\n".repeat(12)); // 38 bytes
+        let ok = format!("t_s,comment\n0,{field}\n1,\"say \"\"hi\"\"\"\n");
+        let (v, st, d) = read(&ok, with_limit(limit));
+        assert!(d.is_empty(), "{d:?}");
+        assert_eq!((v.len(), st.rows_ok), (2, 2));
+        let long = format!("t_s,comment\n0,\"{}\"\n1,x\n", "ab\n".repeat(13));
+        let mut r = CsvSurfaceReader::new(long.as_bytes(), with_limit(limit)).unwrap();
+        assert_eq!(
+            r.next(),
+            Some(Err(CsvError::LineTooLong {
+                line: 2,
+                limit_bytes: limit
+            }))
+        );
+        // A stray quote inside an unquoted field is literal (as for the csv crate): the line
+        // ends at its line break.
+        let text = format!("t_s,comment\n0,a\"b\n{}", "1,x\n".repeat(100));
+        let (v, st, _) = read(&text, with_limit(limit));
+        assert_eq!((v.len(), st.rows_ok, st.rows_skipped), (101, 101, 0));
+    }
+
+    /// A header, a 10 MB line (`7777…`) and a short last line, generated as read; counts the
+    /// bytes taken from it.
+    struct LongLine {
+        header: &'static [u8],
+        pos: usize,
+    }
+
+    const LONG: usize = 10_000_000;
+
+    impl Read for LongLine {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            let end = self.header.len() + LONG;
+            let tail = b"\n2,60\n";
+            let mut n = 0;
+            for b in buf.iter_mut() {
+                *b = match self.pos {
+                    p if p < self.header.len() => self.header[p],
+                    p if p < end => b'7',
+                    p if p < end + tail.len() => tail[p - end],
+                    _ => break,
+                };
+                self.pos += 1;
+                n += 1;
+            }
+            Ok(n)
+        }
+    }
+
+    #[test]
+    fn a_10_mb_line_fails_fast_with_bounded_memory() {
+        // Without the bound the csv crate would buffer the whole line (10 MB here, without end
+        // in general). With it the reader stops after reading at most the limit and one read
+        // buffer of the line: that is all it can have buffered.
+        let src = LongLine {
+            header: b"t_s,surface_rpm\n0,60\n1,",
+            pos: 0,
+        };
+        let mut r = CsvSurfaceReader::new(src, CsvOptions::default()).unwrap();
+        assert!(r.next().unwrap().is_ok());
+        assert_eq!(
+            r.next(),
+            Some(Err(CsvError::LineTooLong {
+                line: 3,
+                limit_bytes: DEFAULT_MAX_LINE_BYTES
+            }))
+        );
+        assert!(r.next().is_none());
+        let taken = r.rdr.get_ref().inner.pos;
+        assert!(
+            taken <= DEFAULT_MAX_LINE_BYTES + 64 * 1024,
+            "read {taken} bytes of a 10 MB line"
+        );
+        assert_eq!((r.stats().rows, r.stats().rows_skipped), (2, 1));
     }
 
     #[test]
