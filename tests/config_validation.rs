@@ -126,12 +126,12 @@ const CASES: &[(&str, Mutate, &str)] = &[
     (
         "WOB",
         |c| c.operation.wob_kn = -1.0,
-        "operation.wob_kn = -1 is out of range (allowed 0 ..= 2000)",
+        "operation.wob_kn = -1 is out of range (allowed 0 ..= 1000)",
     ),
     (
         "WOB amplitude",
         |c| c.operation.wob_amplitude_kn = 2500.0,
-        "operation.wob_amplitude_kn = 2500 is out of range (allowed 0 ..= 2000)",
+        "operation.wob_amplitude_kn = 2500 is out of range (allowed 0 ..= 1000)",
     ),
     (
         "bit factor",

@@ -22,7 +22,7 @@
 //!   band of 0 of the reference from the first good step on (bound: 0 steps).
 //!
 //! Mixed cases (the other half) also accept off-nominal plausible values (0–460 rpm, up to
-//! 2300 kN, …). Those change the physics legitimately; the paper case at N = 32 is in a
+//! 1150 kN: up to 1.15 × each limit, so also just-rejected ones, …). Those change the physics legitimately; the paper case at N = 32 is in a
 //! stick–slip limit cycle (≈ 8 s period, bit speed −0.3…28 rad/s at 120 rpm) that such an
 //! excursion phase-shifts for longer than any test window, so no bit-speed band against the
 //! reference is asserted for them — only finiteness and the health properties.

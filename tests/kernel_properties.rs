@@ -515,3 +515,66 @@ fn far_future_time_glitch_is_not_held_forever() {
         assert!(!e.health.has(Health::HELD_TIME) && e.input_time_s == clock(k + 1));
     });
 }
+
+/// `input.max_wob_kn` (default 1000 kN, shared/src/config.rs): a WOB set-point 1 N above it
+/// is rejected — flagged `HELD_WOB | INPUT_REJECTED` and nothing else, the last good set-point
+/// held, so the twin's estimate is bit for bit that of a twin fed the good set-point — while
+/// one exactly at the limit is accepted. The paper case's W0 is far inside the limit.
+#[test]
+fn wob_just_above_the_limit_is_rejected_and_held() {
+    big_stack(|| {
+        let mut cfg = Config::paper(true);
+        cfg.sim.elements = 32;
+        assert_eq!(cfg.input.max_wob_kn, 1000.0);
+        assert!(cfg.operation.wob_kn <= 0.2 * cfg.input.max_wob_kn);
+        let limit_n = cfg.input.max_wob_kn * 1e3;
+        let w0 = cfg.operation.wob_kn * 1e3;
+        let mut t = twin::<32>(&cfg);
+        run(&mut t, 500, OMEGA, w0, true, 500);
+        let mut reference = t.clone();
+        let input_flags = Health::INPUT_REJECTED
+            | Health::HELD_TIME
+            | Health::HELD_SPEED
+            | Health::HELD_WOB
+            | Health::HELD_TORQUE
+            | Health::HELD_HOOK_LOAD
+            | Health::HELD_TOOL;
+        // Every channel valid, so that only the WOB can raise an input flag.
+        let input = |time: f64, wob_n: f64| {
+            let mut i = SurfaceInput::new(time, OMEGA, wob_n, true);
+            i.valid = Channels::all();
+            i.surface_torque_nm = 5e3;
+            i.hook_load_n = 1.4e6;
+            i
+        };
+        let dt = t.dt();
+        let t0 = t.time();
+        for k in 1..=200u64 {
+            let time = t0 + k as f64 * dt;
+            let e = t.step(&input(time, limit_n + 1.0));
+            let r = reference.step(&input(time, w0));
+            assert_eq!(
+                e.health.0 & input_flags,
+                Health::HELD_WOB | Health::INPUT_REJECTED,
+                "step {k}: health {:#x}",
+                e.health.0
+            );
+            assert_eq!(e.health.0 & !input_flags, r.health.0 & !input_flags);
+            assert_eq!(
+                bytes_without_health(&e),
+                bytes_without_health(&r),
+                "step {k}"
+            );
+        }
+        // At the limit: accepted (no input flag), and it changes the physics.
+        let time = t0 + 201.0 * dt;
+        let e = t.step(&input(time, limit_n));
+        let r = reference.step(&input(time, w0));
+        assert_eq!(e.health.0 & input_flags, 0, "health {:#x}", e.health.0);
+        assert_ne!(bytes_without_health(&e), bytes_without_health(&r));
+    });
+}
+
+fn bytes_without_health(e: &drilltwin::kernel::Estimate) -> Vec<u64> {
+    e.f64_fields().iter().map(|x| x.to_bits()).collect()
+}

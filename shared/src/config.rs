@@ -538,7 +538,15 @@ impl Default for Sim {
 pub struct InputLimits {
     /// Largest accepted |surface speed|, rpm.
     pub max_surface_rpm: f64,
-    /// Largest accepted WOB set-point, kN.
+    /// Largest accepted WOB set-point, kN. Default 1000 kN (≈ 225 klbf): real WOB rarely exceeds
+    /// ≈ 450 kN (100 klbf, large roller-cone bits in hard rock; the paper case runs at 140 kN),
+    /// so 1000 kN still accepts any real set-point with a factor ≥ 2 to spare, while it rejects
+    /// what a WOB channel above it almost always is — a hook load routed to the WOB channel
+    /// (the paper string's hook load is ≈ 1400 kN) or a ×10 unit mix-up (daN labelled kN:
+    /// 140 kN → 1400 kN) — instead of feeding it to the bit. An accepted set-point of that size is not harmless:
+    /// 0.26 s at 2000 kN leaves the paper string in a violent axial–torsional regime for more
+    /// than 20 s (docs/reliability.md). `operation.wob_kn` and `operation.wob_amplitude_kn`
+    /// must not exceed it. Raise it in the config for an exceptional rig.
     pub max_wob_kn: f64,
     /// Largest accepted |surface torque|, kN·m.
     pub max_surface_torque_knm: f64,
@@ -550,7 +558,7 @@ impl Default for InputLimits {
     fn default() -> Self {
         Self {
             max_surface_rpm: 400.0,
-            max_wob_kn: 2000.0,
+            max_wob_kn: 1000.0,
             max_surface_torque_knm: 200.0,
             max_hook_load_kn: 20000.0,
         }
