@@ -25,7 +25,9 @@
 //! 1150 kN: up to 1.15 × each limit, so also just-rejected ones, …). Those change the physics legitimately; the paper case at N = 32 is in a
 //! stick–slip limit cycle (≈ 8 s period, bit speed −0.3…28 rad/s at 120 rpm) that such an
 //! excursion phase-shifts for longer than any test window, so no bit-speed band against the
-//! reference is asserted for them — only finiteness and the health properties.
+//! reference is asserted for them — only finiteness and the health properties. Their return to
+//! the reference's *regime* (windowed statistics within stated bands after a measured,
+//! bounded recovery time) is asserted by `tests/mixed_recovery.rs`.
 //!
 //! 64 cases (streams of up to 64 × 40 steps), deterministic seed; `DRILLTWIN_PROPTEST_CASES`
 //! raises the count for a longer run.
@@ -298,7 +300,8 @@ fn fields(e: &Estimate) -> [f64; drilltwin::shared::wire::ESTIMATE_F64_FIELDS] {
     e.f64_fields()
 }
 
-/// Warm-up of good input before the stream starts, steps (0.5 s: rotating, bit slipping).
+/// Warm-up of good input before the stream starts, steps (5 s at dt = 1 ms: rotating, bit
+/// slipping).
 const WARMUP: u64 = 5_000;
 /// Longest stream, steps (64 items × 40 repeats).
 const MAX_STREAM: u64 = 64 * 40;
