@@ -17,10 +17,10 @@
 //!   (overspeed), i.e. up to ≈ 6 periods — the cycle of this lightly damped string is
 //!   irregular, and a 2-s stop moves it to a low-sticking pattern for about 50 s — bound
 //!   [`T_REC_TORSIONAL_S`] = 100 s ≈ 12 periods;
-//! * a WOB set-point at the limit for 0.26 s drives the bit into the rock: the mean bit force is
-//!   still ≈ 5× W0 20 s later and relaxes over ≈ 2–3 min (the slow axial drill-off of the
-//!   5 km string against the bit–rock contact, not a torsional period): measured 180 s, bound
-//!   [`T_REC_AXIAL_S`] = 240 s.
+//! * after a WOB set-point at the limit for 0.26 s the mean bit force is still ≈ 5× W0 20 s
+//!   later and relaxes over ≈ 2–3 min — a slow axial transient of the 5 km string and the
+//!   bit–rock contact (its mechanism was not analysed further), not a torsional period:
+//!   measured 180 s, bound [`T_REC_AXIAL_S`] = 240 s.
 //!
 //! The check must be able to fail: every scenario is also run with the odd input *persisting*
 //! after "recovery" (speed held at 0 or 300 rpm, the WOB at the limit) and the same check
