@@ -210,10 +210,7 @@ fn direct_converges_in_heavy_rolling_contact() {
                 .iter()
                 .filter(|e| e.health.has(Health::NOT_CONVERGED))
                 .count();
-            let heavy = es
-                .iter()
-                .filter(|e| e.max_contact_force_n > 300e3)
-                .count();
+            let heavy = es.iter().filter(|e| e.max_contact_force_n > 300e3).count();
             let mean_iterations =
                 es.iter().map(|e| f64::from(e.sweeps)).sum::<f64>() / es.len() as f64;
             println!(

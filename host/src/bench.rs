@@ -381,6 +381,30 @@ pub struct StepBenchReport {
     pub cases: Vec<CaseReport>,
     /// Node iteration / direct per case.
     pub ratios: Vec<Ratio>,
+    /// The platform's own tail: the same timed loop around a fixed workload.
+    pub platform: PlatformReport,
+}
+
+/// What the platform alone does to a timed loop: the step benchmark's timing loop around a
+/// fixed, deterministic arithmetic workload (no memory traffic, no branches that depend on
+/// data) calibrated to the primary case's median step, run for as many iterations on the same
+/// thread and CPU. Whatever tail this loop shows (timer interrupts, hypervisor exits, steal
+/// time, preemption) is the platform's, not the kernel's: the floor under the kernel's tail.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlatformReport {
+    /// Dependent multiply-adds per timed iteration (calibrated).
+    pub work_ops: u64,
+    /// Iteration-time statistics.
+    pub step_ns: StepNs,
+    /// Iterations slower than dt.
+    pub deadline_misses: u64,
+    /// Iterations slower than 5 % of dt.
+    pub over_5pct_dt: u64,
+    /// Local timer interrupts per second on the pinned CPU during this loop
+    /// (`/proc/interrupts` LOC), if pinned and readable.
+    pub timer_interrupts_per_s: Option<f64>,
+    /// Log-2 histogram of iteration times.
+    pub histogram_log2: Vec<Bucket>,
 }
 
 fn solver_name(s: Solver) -> &'static str {
@@ -498,6 +522,27 @@ impl fmt::Display for StepBenchReport {
                 )?;
             }
         }
+        let p = &self.platform;
+        writeln!(f)?;
+        writeln!(
+            f,
+            "== platform: the same timed loop around a fixed {}-op workload (no kernel) ==",
+            p.work_ops
+        )?;
+        writeln!(
+            f,
+            "iteration time: min {}  median {}  p99 {}  p99.9 {}  p99.99 {}  max {}; deadline misses {}; > 5 % dt {}; timer interrupts {}",
+            fmt_ns(p.step_ns.min as f64),
+            fmt_ns(p.step_ns.median as f64),
+            fmt_ns(p.step_ns.p99 as f64),
+            fmt_ns(p.step_ns.p999 as f64),
+            fmt_ns(p.step_ns.p9999 as f64),
+            fmt_ns(p.step_ns.max as f64),
+            p.deadline_misses,
+            p.over_5pct_dt,
+            p.timer_interrupts_per_s
+                .map_or("not measured (unpinned)".into(), |r| format!("{r:.0}/s")),
+        )?;
         if !self.ratios.is_empty() {
             writeln!(f)?;
             writeln!(f, "node iteration / direct (step time):")?;
@@ -572,6 +617,65 @@ fn timed<const N: usize>(
         unconverged,
         contact,
         allocations: allocation_count() - a0,
+    }
+}
+
+/// The fixed workload of [`PlatformReport`]: `ops` dependent multiply-adds.
+#[inline(never)]
+fn platform_work(ops: u64) -> f64 {
+    let mut x = std::hint::black_box(1.0f64);
+    let (a, b) = (
+        std::hint::black_box(0.999_999_9),
+        std::hint::black_box(1e-7),
+    );
+    for _ in 0..ops {
+        x = x * a + b;
+    }
+    x
+}
+
+/// Local timer interrupts (`LOC`) of `cpu` so far, from /proc/interrupts.
+fn timer_interrupts(cpu: usize) -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/interrupts").ok()?;
+    let line = text.lines().find(|l| l.trim_start().starts_with("LOC:"))?;
+    line.split_whitespace().nth(1 + cpu)?.parse().ok()
+}
+
+/// Run [`PlatformReport`]'s loop: calibrate the workload to `target_ns`, then time `ns.len()`
+/// iterations.
+fn run_platform(target_ns: u64, dt_s: f64, cpu: Option<usize>, ns: &mut [u32]) -> PlatformReport {
+    // Calibrate: the median of 2,000 iterations of 1,000 ops.
+    let mut cal = vec![0u32; 2_000];
+    for slot in cal.iter_mut() {
+        let t0 = Instant::now();
+        std::hint::black_box(platform_work(1_000));
+        *slot = u32::try_from(t0.elapsed().as_nanos()).unwrap_or(u32::MAX);
+    }
+    let per_1000 = StepNs::from_samples(&mut cal).median.max(1);
+    let work_ops = (target_ns.saturating_mul(1_000) / per_1000).max(1);
+    let irq0 = cpu.and_then(timer_interrupts);
+    let start = Instant::now();
+    for slot in ns.iter_mut() {
+        let t0 = Instant::now();
+        std::hint::black_box(platform_work(work_ops));
+        *slot = u32::try_from(t0.elapsed().as_nanos()).unwrap_or(u32::MAX);
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let irq1 = cpu.and_then(timer_interrupts);
+    let dt_ns = dt_s * 1e9;
+    let deadline_misses = ns.iter().filter(|&&t| f64::from(t) > dt_ns).count() as u64;
+    let over_5pct_dt = ns.iter().filter(|&&t| f64::from(t) > 0.05 * dt_ns).count() as u64;
+    let histogram_log2 = log2_histogram(ns);
+    PlatformReport {
+        work_ops,
+        step_ns: StepNs::from_samples(ns),
+        deadline_misses,
+        over_5pct_dt,
+        timer_interrupts_per_s: match (irq0, irq1) {
+            (Some(a), Some(b)) if wall > 0.0 => Some(b.saturating_sub(a) as f64 / wall),
+            _ => None,
+        },
+        histogram_log2,
     }
 }
 
@@ -783,6 +887,7 @@ pub fn run_step_bench(args: &BenchStepArgs) -> anyhow::Result<StepBenchReport> {
                 })
                 .collect();
             let p = cases[0].clone();
+            let platform = run_platform(p.step_ns.median, cfg.sim.dt_s, args.cpu, &mut ns);
             Ok(StepBenchReport {
                 elements: cfg.sim.elements as usize,
                 dt_s: cfg.sim.dt_s,
@@ -803,6 +908,7 @@ pub fn run_step_bench(args: &BenchStepArgs) -> anyhow::Result<StepBenchReport> {
                 load_after: load_average(),
                 cases,
                 ratios,
+                platform,
             })
         })?
         .join()
@@ -928,6 +1034,59 @@ mod tests {
             (1, 5000, 9900, 9990, 9999, 10_000)
         );
         assert!((s.mean - 5000.5).abs() < 1e-9);
+    }
+
+    /// The JSON report carries every key the issue names, for every case, plus the platform
+    /// baseline, and its counts add up.
+    #[test]
+    fn step_report_has_the_issue_keys_and_adds_up() {
+        let args = BenchStepArgs {
+            elements: 32,
+            steps: 2_000,
+            warmup: 0.1,
+            ..BenchStepArgs::default()
+        };
+        let r = run_step_bench(&args).expect("bench runs");
+        let j = serde_json::to_value(&r).expect("serialises");
+        for k in [
+            "elements",
+            "dt_s",
+            "steps",
+            "real_time_factor",
+            "deadline_misses",
+            "allocations",
+            "platform",
+        ] {
+            assert!(j.get(k).is_some(), "key {k} missing");
+        }
+        for k in ["min", "median", "p99", "p999", "p9999", "max"] {
+            assert!(j["step_ns"][k].is_u64(), "step_ns.{k} missing");
+            assert!(j["platform"]["step_ns"][k].is_u64(), "platform.step_ns.{k}");
+        }
+        for k in ["median", "max"] {
+            assert!(j["sweeps"][k].is_u64(), "sweeps.{k} missing");
+        }
+        assert_eq!(r.cases.len(), 4, "paper and contact, both solvers");
+        for c in &r.cases {
+            let s = &c.step_ns;
+            assert!(s.min <= s.median && s.median <= s.p99 && s.p99 <= s.max);
+            assert_eq!(c.sweeps.histogram.iter().sum::<u64>(), 2_000);
+            assert_eq!(c.histogram_log2.iter().map(|b| b.count).sum::<u64>(), 2_000);
+            assert!(c.deadline_misses <= c.over_5pct_dt);
+        }
+        // The contact case has wall contact; the vertical paper case never does.
+        for c in &r.cases {
+            assert_eq!(
+                c.contact_steps > 0,
+                c.case == "contact",
+                "{} {}",
+                c.case,
+                c.solver
+            );
+        }
+        let p = &r.platform;
+        assert!(p.work_ops >= 1 && p.deadline_misses <= p.over_5pct_dt);
+        assert_eq!(p.histogram_log2.iter().map(|b| b.count).sum::<u64>(), 2_000);
     }
 
     #[test]
