@@ -857,35 +857,38 @@ impl<const N: usize> Twin<N> {
         }
     }
 
-    /// All state finite and below [`DIVERGED_ABS`]? Accumulates `x·0`, which is 0 for every
-    /// finite x and NaN for ±inf or NaN, and the largest magnitude, so one branch-free pass
-    /// decides (no overflow as a plain sum could). A finite but diverged state (found by the
+    /// All state finite and below [`DIVERGED_ABS`]? One branch-free pass over the largest
+    /// magnitude, compared as IEEE bit patterns (NaN and ±inf sort above every finite value, so
+    /// no separate finiteness test is needed). A finite but diverged state (found by the
     /// numerical-fault test: speeds of 1e162 rad/s after a contact overflow) is caught by the
     /// magnitude before it overflows an output.
     fn state_sane(&self) -> bool {
-        let mut acc = self.work.bit_force * 0.0 + self.work.bit_torque * 0.0;
-        let mut big = 0.0f64;
+        // |x| as bits: for IEEE doubles without the sign, the integer order is the order of
+        // the magnitudes, and +inf and every NaN sort above every finite value. So one integer
+        // max per value (compare + select; f64::max needs NaN handling on top) decides both
+        // "finite" and "≤ DIVERGED_ABS".
+        const MAG: u64 = !(1u64 << 63);
+        let bits = |x: f64| x.to_bits() & MAG;
+        let mut big = bits(self.work.bit_force).max(bits(self.work.bit_torque));
         for i in 0..N {
-            acc += (self.ax.x[i] + self.ax.v[i] + self.ax.a[i]) * 0.0;
-            acc += (self.to.x[i] + self.to.v[i] + self.to.a[i]) * 0.0;
             big = big
-                .max(libm::fabs(self.ax.x[i]))
-                .max(libm::fabs(self.ax.v[i]))
-                .max(libm::fabs(self.ax.a[i]))
-                .max(libm::fabs(self.to.x[i]))
-                .max(libm::fabs(self.to.v[i]))
-                .max(libm::fabs(self.to.a[i]));
+                .max(bits(self.ax.x[i]))
+                .max(bits(self.ax.v[i]))
+                .max(bits(self.ax.a[i]))
+                .max(bits(self.to.x[i]))
+                .max(bits(self.to.v[i]))
+                .max(bits(self.to.a[i]));
         }
         if self.lateral_live {
             for i in 0..N {
-                acc += (self.la.x[i].sum() + self.la.v[i].sum() + self.la.a[i].sum()) * 0.0;
-                big = big
-                    .max(self.la.x[i].amax())
-                    .max(self.la.v[i].amax())
-                    .max(self.la.a[i].amax());
+                for v in [&self.la.x[i], &self.la.v[i], &self.la.a[i]] {
+                    for &x in v.iter() {
+                        big = big.max(bits(x));
+                    }
+                }
             }
         }
-        acc == 0.0 && big <= DIVERGED_ABS
+        big <= DIVERGED_ABS.to_bits()
     }
 
     // ---------------------------------------------------------------------------------------

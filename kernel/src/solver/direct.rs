@@ -53,7 +53,7 @@
 //!
 //! Without contact the lateral factorisation is computed once per step and reused.
 
-use super::{M4, M5, V4, V5, block_factor_from, block_factor_rows, block_solve};
+use super::{M4, M5, V4, V5, block_factor_from, block_factor_rows, block_solve, inverse5};
 
 use crate::twin::Twin;
 
@@ -360,7 +360,7 @@ impl<const N: usize> Twin<N> {
                 (d - wi * o, r - wi * z_prev)
             };
             if i < b {
-                self.work.co_sinv[i] = s.try_inverse().unwrap_or_else(M5::zeros);
+                self.work.co_sinv[i] = inverse5(&s).unwrap_or_else(M5::zeros);
                 self.work.scratch_c[i] = z[0];
                 self.work.la_tmp[i] = lat(&z);
                 z_prev = z;

@@ -282,6 +282,50 @@ impl<const N: usize> Factor<N> {
     }
 }
 
+/// Inverse of a 5×5 block by Gauss–Jordan elimination with partial pivoting, in fixed-size
+/// loops (the coupled contact chain of [`direct`] inverts one per row; nalgebra's general
+/// `try_inverse` for sizes above 4 goes through a heavier LU path). `None` if a pivot is zero or
+/// not finite.
+pub fn inverse5(m: &M5) -> Option<M5> {
+    let mut a = *m;
+    let mut inv = M5::identity();
+    for c in 0..5 {
+        let mut p = c;
+        let mut best = libm::fabs(a[(c, c)]);
+        for r in c + 1..5 {
+            let v = libm::fabs(a[(r, c)]);
+            if v > best {
+                best = v;
+                p = r;
+            }
+        }
+        if best == 0.0 || !best.is_finite() {
+            return None;
+        }
+        if p != c {
+            a.swap_rows(p, c);
+            inv.swap_rows(p, c);
+        }
+        let d = 1.0 / a[(c, c)];
+        for k in 0..5 {
+            a[(c, k)] *= d;
+            inv[(c, k)] *= d;
+        }
+        for r in 0..5 {
+            if r != c {
+                let f = a[(r, c)];
+                if f != 0.0 {
+                    for k in 0..5 {
+                        a[(r, k)] -= f * a[(c, k)];
+                        inv[(r, k)] -= f * inv[(c, k)];
+                    }
+                }
+            }
+        }
+    }
+    Some(inv)
+}
+
 /// Block-Thomas factorisation of a [`Blocks`] matrix: `sinv[i] = S_i⁻¹`, `w[i] = o[i]ᵀ S_{i−1}⁻¹`
 /// with `S_0 = D_0`, `S_i = D_i − w[i] o[i]`. Returns `false` if a pivot is singular.
 pub fn block_factor<const N: usize>(
@@ -438,6 +482,28 @@ mod tests {
         let mut f2 = f;
         f2.refactor_from(&d2, &o, 4);
         assert_eq!(f2, Factor::new(&d2, &o));
+    }
+
+    #[test]
+    fn inverse5_inverts_and_refuses_singular() {
+        // A non-symmetric, row-permutation-needing matrix (zero leading pivot).
+        let m = M5::from_fn(|r, c| {
+            if r == 0 && c == 0 {
+                0.0
+            } else {
+                1.0 / (1.0 + r as f64 + 2.0 * c as f64) + if r == c { 3.0 } else { 0.0 }
+            }
+        });
+        let inv = inverse5(&m).expect("regular");
+        assert!((m * inv - M5::identity()).norm() < 1e-13);
+        assert!((inv - m.try_inverse().unwrap()).norm() < 1e-12);
+        let mut sing = m;
+        sing.set_column(4, &nalgebra::SVector::<f64, 5>::zeros());
+        assert!(inverse5(&sing).is_none());
+        assert!(inverse5(&M5::zeros()).is_none());
+        let mut nan = m;
+        nan[(2, 2)] = f64::NAN;
+        assert!(inverse5(&nan).is_none_or(|i| i.iter().any(|x| !x.is_finite())));
     }
 
     #[test]
