@@ -720,7 +720,7 @@ impl<R: Read> Iterator for RecordReader<R> {
 }
 
 /// Column names of [`export_csv`], one per [`Estimate`] field, each with its display unit.
-pub const EXPORT_COLUMNS: [&str; 20] = [
+pub const EXPORT_COLUMNS: [&str; 27] = [
     "t_s",
     "input_t_s",
     "surface_rpm",
@@ -741,6 +741,15 @@ pub const EXPORT_COLUMNS: [&str; 20] = [
     "health_bits",
     "sweeps_count",
     "stuck_flag",
+    // The estimator's fields (Estimate v2, docs/estimation.md), appended so that existing
+    // column positions do not move.
+    "torque_innovation_knm",
+    "torque_innovation_rms_knm",
+    "hookload_innovation_kn",
+    "speed_correction_rpm",
+    "friction_scale_ratio",
+    "wob_offset_kn",
+    "estimator_bits",
 ];
 
 /// What [`export_csv`] did.
@@ -790,7 +799,7 @@ pub fn export_csv(
             }
             Err(err) => return Err(err),
         };
-        let row: [String; 20] = [
+        let row: [String; EXPORT_COLUMNS.len()] = [
             e.time_s.to_string(),
             e.input_time_s.to_string(),
             rad_s_to_rpm(e.surface_speed_rad_s).to_string(),
@@ -811,6 +820,13 @@ pub fn export_csv(
             e.health.0.to_string(),
             e.sweeps.to_string(),
             e.stuck.to_string(),
+            nm_to_knm(e.torque_innovation_nm).to_string(),
+            nm_to_knm(e.torque_innovation_rms_nm).to_string(),
+            n_to_kn(e.hook_load_innovation_n).to_string(),
+            rad_s_to_rpm(e.speed_correction_rad_s).to_string(),
+            e.friction_scale.to_string(),
+            n_to_kn(e.wob_offset_n).to_string(),
+            e.estimator.to_string(),
         ];
         w.write_record(&row).map_err(out_err)?;
         summary.estimates += 1;
@@ -865,6 +881,13 @@ mod tests {
             health: Health((i as u32) & 0x7ff),
             sweeps: (i % 50) as u32,
             stuck: i.is_multiple_of(3) as u8,
+            torque_innovation_nm: -250.0,
+            torque_innovation_rms_nm: 400.0,
+            hook_load_innovation_n: 2.0e3,
+            speed_correction_rad_s: core::f64::consts::PI / 30.0, // 1 rpm
+            friction_scale: 1.25,
+            wob_offset_n: -4.0e3,
+            estimator: (i as u8) & 0x1f,
             ..Estimate::default()
         }
     }
@@ -1265,5 +1288,14 @@ mod tests {
         assert_eq!(get("bit_twist_rad"), e.bit_twist_rad);
         assert_eq!(get("health_bits"), f64::from(e.health.0));
         assert_eq!(get("stuck_flag"), 0.0);
+        // The estimator's fields, in display units.
+        assert_eq!(get("torque_innovation_knm"), -0.25);
+        assert_eq!(get("torque_innovation_rms_knm"), 0.4);
+        assert_eq!(get("hookload_innovation_kn"), 2.0);
+        assert!((get("speed_correction_rpm") - 1.0).abs() < 1e-12);
+        assert_eq!(get("friction_scale_ratio"), 1.25);
+        assert_eq!(get("wob_offset_kn"), -4.0);
+        assert_eq!(get("estimator_bits"), f64::from(e.estimator));
+        assert_ne!(e.estimator, 0, "the test estimate must carry estimator bits");
     }
 }
