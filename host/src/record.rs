@@ -1296,6 +1296,9 @@ mod tests {
         assert_eq!(get("friction_scale_ratio"), 1.25);
         assert_eq!(get("wob_offset_kn"), -4.0);
         assert_eq!(get("estimator_bits"), f64::from(e.estimator));
-        assert_ne!(e.estimator, 0, "the test estimate must carry estimator bits");
+        assert_ne!(
+            e.estimator, 0,
+            "the test estimate must carry estimator bits"
+        );
     }
 }
