@@ -86,6 +86,8 @@ fn bounded_on_bad_channels() {
         let x = cfg.estimator.clone();
         let max_delta = x.max_speed_correction_rpm * std::f64::consts::PI / 30.0;
         let mut tw = twin::<32>(&cfg);
+        // The plant the biased sensor measures: an open-loop twin of the same string.
+        let mut plant = twin::<32>(&small(false));
         let mut last = *tw.estimate();
         let mut state = 12345u64;
         let mut rnd = || {
@@ -97,9 +99,12 @@ fn bounded_on_bad_channels() {
         for k in 1..=120_000u64 {
             let t = k as f64 * 1e-3;
             let mut u = SurfaceInput::new(t, OMEGA, 140e3, false);
-            // measured = twin's own torque × 1.5 (a biased sensor) + 10 % noise
-            u.surface_torque_nm = last.surface_torque_nm * 1.5 + 2e3 * rnd();
-            u.hook_load_n = last.hook_load_n + 5e3 * rnd();
+            let truth = plant.step(&u);
+            // measured = the plant's torque × 1.5 (a biased sensor) + 10 % noise. Not the
+            // estimating twin's own torque × 1.5, as this test once had: that closes a
+            // positive feedback e = 0.5 T̂ that no rig has (it rings the mean-free injection).
+            u.surface_torque_nm = truth.surface_torque_nm * 1.5 + 2e3 * rnd();
+            u.hook_load_n = truth.hook_load_n + 5e3 * rnd();
             u.valid = Channels::all();
             let phase = (k / 5000) % 4;
             match phase {

@@ -24,16 +24,32 @@
 //!
 //! * innovation: `e = T_meas − T̂⁻` (T̂⁻ the twin's surface torque after the previous step); used
 //!   only if the torque channel is valid and `|e| ≤ e_max`;
-//! * injection: `δ* = sat(sat(e/Z, ±δ_max) − ψ/τ_ψ, ±δ_max)`, `δ ← δ + α(τ_inj)(δ* − δ)`, `ψ ← ψ + δ Δt`,
-//!   where ψ is the twin's top angle relative to the measured one and the weak restore `ψ/τ_ψ`
-//!   (τ_ψ ≫ stick–slip period) keeps the twin's mean top speed equal to the measured one. With
-//!   the torque unused, `δ* = 0`: the twin relaxes to the open-loop boundary.
-//! * innovation statistics: `ē ← ē + α(τ_w)(e − ē)`, `m ← m + α(τ_w)(e² − m)`, quality
-//!   `RMS = √m` (flagged above the threshold).
-//! * friction scale (on μ_c and μ_s): `s ← Π[s_min, s_max](s + Δt/τ_μ · ē / T_ref)` with
-//!   `T_ref = max(W R_b μ_b(Ω), 100 N·m)` of the configured law — the sensitivity of the mean
-//!   surface torque to s is the mean bit torque, so s converges with time constant ≈ τ_μ. It
-//!   absorbs every source of mean torque error (μ, γ, fluid drag), which is what the twin needs.
+//! * innovation statistics: `ē ← ē + α(τ_w)(e − ē)`, `ē₂ ← ē₂ + α(τ_w)(ē − ē₂)`,
+//!   `m ← m + α(τ_w)(e² − m)`, quality `RMS = √m` (flagged above the threshold);
+//! * injection of the innovation's fluctuation about its ramp-tracking mean `2ē − ē₂`:
+//!   `δ* = sat(sat((e − 2ē + ē₂)/Z, ±δ_max) − (ψ − ψ_hp)/τ_ψ, ±δ_max)`,
+//!   `δ ← δ + α(τ_inj)(δ* − δ)`, `ψ ← ψ + δ Δt`, with ψ the twin's top angle relative to the
+//!   measured one and `ψ_hp = c (ē − ē₂)/Z`, `c = Δt (1 − α(τ_w))/α(τ_w) ≈ τ_w`, the angle that
+//!   the mean-free injection itself accumulates (exactly `Σ Δt (e − 2ē + ē₂)/Z` for these
+//!   low-passes, bounded). The mean of e is a parameter error (friction, wall contact), left to
+//!   the adaptation below: injected, it would turn the whole twin at ē/Z off the measured mean
+//!   speed (the open-loop twin's mean speed is right by construction). The second stage makes
+//!   the slow drift of ē while the friction adapts (τ_μ ≫ τ_w) not leak into δ either. The weak
+//!   restore of the rest (saturation, lag; τ_ψ ≫ stick–slip period) keeps the twin's mean top
+//!   speed equal to the measured one. With the torque unused, `δ* = 0`: the twin relaxes to the
+//!   open-loop boundary.
+//! * friction scales, bit `s` (on μ_c and μ_s) and wall `s_w` (on the wellbore contact
+//!   friction μ_w, MODEL.md §6 eq. 8): a normalised-gradient step on the mean torque balance
+//!   `T̄ ≈ s·T_ref + s_w·T_w + …` with the sensitivities `g_b = T_ref = max(W R_b μ_b(Ω), 100 N·m)`
+//!   of the configured bit law and `g_w = T̄_w / s_w` (T̄_w the twin's wellbore friction torque,
+//!   low-passed over τ_w like ē; 0 without contact), `r = g_w / g_b`:
+//!   `s ← Π[s_min, s_max](s + Δt/τ_μ · ē / (g_b (1 + r²)))`,
+//!   `s_w ← Π[s_w,min, s_w,max](s_w + Δt/τ_μ · ē r / (g_b (1 + r²)))`.
+//!   The mean torque alone cannot tell bit from wall friction; the step is the minimum-norm
+//!   correction, shared in proportion to each one's part of the twin's torque budget, so the
+//!   mean torque converges with time constant ≈ τ_μ either way. Without contact `r = 0` and this
+//!   is exactly the bit-only law `s ← Π(s + Δt/τ_μ · ē / T_ref)`, which absorbs every other
+//!   source of mean torque error (μ, γ, fluid drag) at the bit, which is what the twin needs.
 //! * WOB offset: averaged over time the axial balance of the string is `H + W_bit = G_b + F̄`
 //!   (buoyed weight G_b, mean F̄ of the tool's axial pulses; no axial drag without axial
 //!   motion), and since the rock spring is far stiffer than the string (k_r = 5·10⁸ N/m against
@@ -72,6 +88,9 @@ pub struct Params {
     pub restore_s: f64,
     /// α(τ_w) of the innovation statistics.
     pub a_win: f64,
+    /// c = Δt (1 − α(τ_w)) / α(τ_w) ≈ τ_w − Δt/2, s: `Σ Δt (x − LP(x)) = c·LP(x)` for the
+    /// low-pass LP of the innovation statistics.
+    pub hp_s: f64,
     /// Quality threshold on the torque innovation RMS, N·m.
     pub quality_nm: f64,
     /// e_max, N·m.
@@ -82,6 +101,10 @@ pub struct Params {
     pub scale_min: f64,
     /// Friction scale upper bound.
     pub scale_max: f64,
+    /// Wall-friction scale bounds.
+    pub wall_scale_min: f64,
+    /// Wall-friction scale upper bound.
+    pub wall_scale_max: f64,
     /// α(τ_W/2) of each of the two hook-load low-pass stages (0: no WOB adaptation).
     pub a_wob: f64,
     /// ΔW_max, N.
@@ -115,11 +138,17 @@ impl Params {
             max_delta: rpm_to_rad_s(cfg.max_speed_correction_rpm),
             restore_s: cfg.angle_restore_time_s,
             a_win: alpha(dt, cfg.innovation_window_s),
+            hp_s: {
+                let a = alpha(dt, cfg.innovation_window_s);
+                dt * (1.0 - a) / a
+            },
             quality_nm: knm_to_nm(cfg.quality_threshold_knm),
             gate_torque: knm_to_nm(cfg.max_torque_innovation_knm),
             k_mu: ratio(dt, cfg.friction_time_constant_s),
             scale_min: cfg.friction_scale_min,
             scale_max: cfg.friction_scale_max,
+            wall_scale_min: cfg.wall_friction_scale_min,
+            wall_scale_max: cfg.wall_friction_scale_max,
             a_wob: if cfg.wob_time_constant_s > 0.0 {
                 alpha(dt, 0.5 * cfg.wob_time_constant_s)
             } else {
@@ -140,10 +169,13 @@ pub struct Observer {
     psi: f64,
     e: f64,
     e_mean: f64,
+    e_mean2: f64,
     e_ms: f64,
     e_hook: f64,
     hook_lp: Option<(f64, f64)>,
     scale: f64,
+    wall_mean: f64,
+    wall_scale: f64,
     wob_offset: f64,
     flags: u8,
 }
@@ -157,10 +189,13 @@ impl Observer {
             psi: 0.0,
             e: 0.0,
             e_mean: 0.0,
+            e_mean2: 0.0,
             e_ms: 0.0,
             e_hook: 0.0,
             hook_lp: None,
             scale: 1.0,
+            wall_mean: 0.0,
+            wall_scale: 1.0,
             wob_offset: 0.0,
             flags: if p.enabled {
                 EstimatorFlags::ENABLED
@@ -192,6 +227,11 @@ impl Observer {
         self.scale
     }
 
+    /// Wall-friction scale s_w (on the wellbore contact friction μ_w).
+    pub fn wall_friction_scale(&self) -> f64 {
+        self.wall_scale
+    }
+
     /// WOB offset ΔW, N.
     pub fn wob_offset(&self) -> f64 {
         self.wob_offset
@@ -205,7 +245,9 @@ impl Observer {
     /// One update (the module head's equations). `torque` / `hook` are the measured values if
     /// their channel is valid this step; `twin_torque` / `twin_hook` the twin's after the
     /// previous step; `buoyed_weight` the twin's G_b; `torque_ref` the configured law's slip
-    /// torque at the operating point; `wob_setpoint` the WOB set-point W_set.
+    /// torque at the operating point; `wob_setpoint` the WOB set-point W_set; `wall_torque` the
+    /// twin's wellbore friction torque after the previous step (resisting rotation positive, N·m;
+    /// 0 without contact).
     #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
@@ -216,11 +258,15 @@ impl Observer {
         buoyed_weight: f64,
         torque_ref: f64,
         wob_setpoint: f64,
+        wall_torque: f64,
     ) {
         if !self.p.enabled {
             return;
         }
         let p = self.p;
+        if wall_torque.is_finite() {
+            self.wall_mean += p.a_win * (wall_torque - self.wall_mean);
+        }
         let mut flags = EstimatorFlags::ENABLED;
         let e = torque
             .map(|t| t - twin_torque)
@@ -228,21 +274,32 @@ impl Observer {
         let target = match e {
             Some(e) => {
                 self.e = e;
-                let raw = e / p.impedance;
+                self.e_mean += p.a_win * (e - self.e_mean);
+                self.e_ms += p.a_win * (e * e - self.e_ms);
+                // Only the innovation's fluctuation about its ramp-tracking mean 2ē − ē₂ is
+                // injected (module head).
+                self.e_mean2 += p.a_win * (self.e_mean - self.e_mean2);
+                let raw = (e - (2.0 * self.e_mean - self.e_mean2)) / p.impedance;
                 let sat = raw.clamp(-p.max_delta, p.max_delta);
                 if sat != raw {
                     flags |= EstimatorFlags::SATURATED;
                 }
-                self.e_mean += p.a_win * (e - self.e_mean);
-                self.e_ms += p.a_win * (e * e - self.e_ms);
                 let t_ref = if torque_ref.is_finite() {
                     torque_ref.max(TORQUE_REF_FLOOR_NM)
                 } else {
                     TORQUE_REF_FLOOR_NM
                 };
-                self.scale =
-                    (self.scale + p.k_mu * self.e_mean / t_ref).clamp(p.scale_min, p.scale_max);
-                (sat - self.psi / p.restore_s).clamp(-p.max_delta, p.max_delta)
+                // r = g_w / g_b (0 without contact: then exactly the bit-only law).
+                let r = self.wall_mean.max(0.0) / self.wall_scale / t_ref;
+                let r = if r.is_finite() { r } else { 0.0 };
+                let step = p.k_mu * self.e_mean / (t_ref * (1.0 + r * r));
+                self.scale = (self.scale + step).clamp(p.scale_min, p.scale_max);
+                self.wall_scale =
+                    (self.wall_scale + step * r).clamp(p.wall_scale_min, p.wall_scale_max);
+                // ψ_hp, the angle the mean-free injection accumulates by construction, is not
+                // restored (restoring it would re-introduce the mean speed error).
+                let psi_hp = p.hp_s * (self.e_mean - self.e_mean2) / p.impedance;
+                (sat - (self.psi - psi_hp) / p.restore_s).clamp(-p.max_delta, p.max_delta)
             }
             None => {
                 self.e = 0.0;
@@ -282,6 +339,8 @@ impl Observer {
     pub fn reset_injection(&mut self) {
         self.delta = 0.0;
         self.psi = 0.0;
+        // ψ_hp = 0 as well, so that the restore starts from no angle error.
+        self.e_mean2 = self.e_mean;
     }
 
     /// Write the estimator fields of an estimate.
@@ -320,14 +379,14 @@ mod tests {
         let mut o = Observer::new(p);
         for k in 0..200_000 {
             let t = if k % 7 == 0 { f64::NAN } else { 25e3 };
-            o.update(Some(t), Some(-1e9), 0.0, 0.0, 0.0, 600.0, 140e3);
+            o.update(Some(t), Some(-1e9), 0.0, 0.0, 0.0, 600.0, 140e3, 0.0);
             assert!(o.speed_correction().abs() <= p.max_delta + 1e-12);
         }
         assert_eq!(o.friction_scale(), p.scale_max);
         // the hook innovation −1e9 N is implausible (gated): no WOB adaptation
         assert_eq!(o.wob_offset(), 0.0);
         for _ in 0..100_000 {
-            o.update(None, Some(1.0e6), 0.0, 1.0e6, 1.5e6, 600.0, 140e3);
+            o.update(None, Some(1.0e6), 0.0, 1.0e6, 1.5e6, 600.0, 140e3, 0.0);
         }
         // G_b − H − W_set = 360 kN: clamped to the bound
         assert_eq!(o.wob_offset(), p.max_wob);
@@ -349,7 +408,7 @@ mod tests {
             let (g_b, w_set) = (1.5e6, 140e3);
             let h_before = g_b - w_set;
             for _ in 0..10 {
-                o.update(None, Some(h_before), 0.0, h_before, g_b, 600.0, w_set);
+                o.update(None, Some(h_before), 0.0, h_before, g_b, 600.0, w_set, 0.0);
             }
             assert!(o.wob_offset().abs() < 1e-6);
             let w_true = w_set + 10e3;
@@ -364,11 +423,79 @@ mod tests {
                     g_b,
                     600.0,
                     w_set,
+                    0.0,
                 );
             }
             let rel = (10e3 - o.wob_offset()) / 10e3;
             assert!((rel - 3.0 * (-2.0f64).exp()).abs() < 2e-3, "dt {dt}: {rel}");
         }
+    }
+
+    /// A persistent mean torque innovation (a parameter error the twin cannot follow) is not
+    /// injected: after the windows have settled the top-speed correction is a small fraction of
+    /// e/Z (open-loop mean speed), while a fluctuating innovation at the stick–slip frequency
+    /// still is (≈ its e/Z amplitude).
+    #[test]
+    fn mean_innovation_is_not_injected_fluctuation_is() {
+        let dt = 1e-3;
+        let p = params(dt);
+        let mut o = Observer::new(p);
+        let e0 = 400.0; // e/Z ≈ 1 rad/s
+        let mut worst_late = 0.0f64;
+        for k in 0..(120.0 / dt) as usize {
+            o.update(Some(e0), None, 0.0, 0.0, 0.0, 600.0, 140e3, 0.0);
+            if k as f64 * dt > 90.0 {
+                worst_late = worst_late.max(o.speed_correction().abs());
+            }
+        }
+        assert!(worst_late < 0.05 * e0 / p.impedance, "{worst_late}");
+        // a 0.1 Hz fluctuation on top of the mean: passed with ≈ its amplitude
+        let mut peak = 0.0f64;
+        for k in 0..(60.0 / dt) as usize {
+            let t = k as f64 * dt;
+            let e = e0 + 200.0 * libm::sin(2.0 * core::f64::consts::PI * 0.1 * t);
+            o.update(Some(e), None, 0.0, 0.0, 0.0, 600.0, 140e3, 0.0);
+            if t > 30.0 {
+                peak = peak.max(o.speed_correction().abs());
+            }
+        }
+        let amp = 200.0 / p.impedance;
+        assert!(peak > 0.8 * amp && peak < 1.3 * amp, "{peak} vs {amp}");
+    }
+
+    /// The mean torque innovation is shared between the bit and the wall friction scale by
+    /// their part of the twin's torque: no wall torque, only the bit scale moves; a wall torque
+    /// equal to the bit's reference torque, both move by the same amount; the mean torque
+    /// correction s·T_ref + s_w·T_w is the same.
+    #[test]
+    fn friction_adaptation_is_shared_with_the_wall() {
+        let p = params(1e-3);
+        let (t_ref, e) = (600.0, 60.0);
+        let mut bit_only = Observer::new(p);
+        let mut shared = Observer::new(p);
+        // the twin's wall torque settles in its low-pass first (no torque channel: frozen)
+        for _ in 0..200_000 {
+            shared.update(None, None, 0.0, 0.0, 0.0, t_ref, 140e3, t_ref);
+        }
+        assert_eq!(shared.friction_scale(), 1.0);
+        for _ in 0..20_000 {
+            bit_only.update(Some(e), None, 0.0, 0.0, 0.0, t_ref, 140e3, 0.0);
+            shared.update(Some(e), None, 0.0, 0.0, 0.0, t_ref, 140e3, t_ref);
+        }
+        assert_eq!(bit_only.wall_friction_scale(), 1.0);
+        let (db, dw) = (
+            shared.friction_scale() - 1.0,
+            shared.wall_friction_scale() - 1.0,
+        );
+        // r = T_w / (s_w T_ref) falls from 1 to 1/s_w as s_w grows: dw lags db by at most db·dw
+        assert!(db > 0.0 && dw > 0.0 && db - dw <= db * dw, "{db} {dw}");
+        let d_bit_only = bit_only.friction_scale() - 1.0;
+        let torque_shared = (db + dw) * t_ref;
+        assert!(
+            (torque_shared - d_bit_only * t_ref).abs() < 0.05 * d_bit_only * t_ref,
+            "{torque_shared} vs {}",
+            d_bit_only * t_ref
+        );
     }
 
     #[test]
@@ -378,7 +505,7 @@ mod tests {
             ..Default::default()
         };
         let mut o = Observer::new(Params::new(&cfg, 1.0, 1.0, 1e-3));
-        o.update(Some(1e3), Some(1e3), 0.0, 0.0, 0.0, 600.0, 1e3);
+        o.update(Some(1e3), Some(1e3), 0.0, 0.0, 0.0, 600.0, 1e3, 0.0);
         assert_eq!(o.speed_correction(), 0.0);
         assert_eq!(o.friction_scale(), 1.0);
         let mut e = Estimate::default();

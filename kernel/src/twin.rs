@@ -237,6 +237,8 @@ pub struct Twin<const N: usize> {
     /// The online estimator (docs/estimation.md) and the configured μ_c, μ_s it scales.
     observer: Observer,
     mu_nominal: (f64, f64),
+    /// The configured wellbore contact friction μ_w the estimator's wall-friction scale scales.
+    mu_wall_nominal: f64,
     /// Buoyed weight of the string G_b, N (the estimator's static axial balance).
     buoyed_weight: f64,
     estimate: Estimate,
@@ -329,6 +331,7 @@ impl<const N: usize> Twin<N> {
                 cfg.sim.dt_s,
             )),
             mu_nominal: (model.bit.mu_c, model.bit.mu_s),
+            mu_wall_nominal: cfg.contact.friction,
             buoyed_weight: 0.0,
             estimate: Estimate::default(),
             model,
@@ -567,10 +570,16 @@ impl<const N: usize> Twin<N> {
                 self.buoyed_weight,
                 nominal.slip_torque(w0, omega_new),
                 w0,
+                // the twin's wellbore friction torque (resisting positive), previous step
+                -self.work.contact.iter().map(|c| c.torque).sum::<f64>(),
             );
             let s = self.observer.friction_scale();
             self.model.bit.mu_c = self.mu_nominal.0 * s;
             self.model.bit.mu_s = self.mu_nominal.1 * s;
+            let mu_w = self.mu_wall_nominal * self.observer.wall_friction_scale();
+            for wall in self.model.wall.iter_mut().flatten() {
+                wall.friction = mu_w;
+            }
             omega_new += self.observer.speed_correction();
             w0 = (w0 + self.observer.wob_offset()).max(0.0);
         }

@@ -596,6 +596,15 @@ pub struct EstimatorConfig {
     pub friction_scale_min: f64,
     /// Upper bound of the friction scale on μ_c and μ_s.
     pub friction_scale_max: f64,
+    /// Lower bound of the wall-friction scale on `contact.friction` (μ_w). The friction
+    /// adaptation shares the mean torque innovation between the bit and the wellbore contact in
+    /// proportion to each one's part of the twin's torque (only with contact). The bounds
+    /// 0.5–2 around the nominal 0.25 span the usual field friction factors (≈ 0.15–0.5); set from
+    /// that, not tuned (checked on `--seed 1000` and on the contact cases of calibration seeds
+    /// 1001–1006, never on the evaluation seeds).
+    pub wall_friction_scale_min: f64,
+    /// Upper bound of the wall-friction scale on μ_w.
+    pub wall_friction_scale_max: f64,
     /// WOB-offset adaptation time constant, s (0 = no adaptation): two hook-load low-pass stages
     /// of half this each. 10 s: 0.5 kN RMS WOB error at 100 Hz on the calibration runs.
     pub wob_time_constant_s: f64,
@@ -619,6 +628,8 @@ impl Default for EstimatorConfig {
             friction_time_constant_s: 60.0,
             friction_scale_min: 0.5,
             friction_scale_max: 2.0,
+            wall_friction_scale_min: 0.5,
+            wall_friction_scale_max: 2.0,
             wob_time_constant_s: 10.0,
             max_wob_offset_kn: 50.0,
             max_hook_innovation_kn: 300.0,
@@ -1178,6 +1189,18 @@ impl Config {
         check(
             k("estimator.friction_scale_max"),
             x.friction_scale_max,
+            1.0,
+            100.0,
+        )?;
+        check(
+            k("estimator.wall_friction_scale_min"),
+            x.wall_friction_scale_min,
+            0.01,
+            1.0,
+        )?;
+        check(
+            k("estimator.wall_friction_scale_max"),
+            x.wall_friction_scale_max,
             1.0,
             100.0,
         )?;
