@@ -169,3 +169,34 @@ fn estimator_beats_open_loop_in_a_reduced_evaluation() {
     assert!(e.bit_rpm_rms_pct <= 5.0, "{e:?}");
     assert!(e.wob_rms_kn < l.wob_rms_kn, "{e:?} vs {l:?}");
 }
+
+/// The severity window fills for `sim.severity_window_s` after the start: until then every
+/// estimate carries `Health::SEVERITY_WINDOW_FILLING` (its severity covers a shorter span, and
+/// the spin-up from rest reads as a large one), afterwards none does.
+#[test]
+fn severity_window_filling_is_flagged_until_full() {
+    big_stack(|| {
+        let cfg = small(false);
+        let window_steps = (cfg.sim.severity_window_s / cfg.sim.dt_s).round() as u64;
+        let mut t = twin::<32>(&cfg);
+        assert!(t.estimate().health.has(Health::SEVERITY_WINDOW_FILLING));
+        let (mut last_filling, mut first_full) = (0u64, None);
+        for k in 1..=window_steps + 2_000 {
+            let e = t.step(&SurfaceInput::new(k as f64 * 1e-3, OMEGA, 140e3, false));
+            if e.health.has(Health::SEVERITY_WINDOW_FILLING) {
+                last_filling = k;
+                assert!(first_full.is_none(), "filling again at step {k}");
+            } else {
+                first_full.get_or_insert(k);
+            }
+        }
+        let full = first_full.expect("the severity window never filled");
+        assert_eq!(full, last_filling + 1);
+        // full within 1 % of the window (the ring's decimation rounds the slot spacing)
+        let off = (full as f64 - window_steps as f64).abs() / window_steps as f64;
+        assert!(
+            off < 0.01,
+            "full at step {full} for a {window_steps}-step window"
+        );
+    });
+}

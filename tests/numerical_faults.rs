@@ -53,9 +53,13 @@ fn overflowing_contact_is_detected_reset_and_recovered_from() {
         for k in 1..=RECOVERY_STEPS * 5 {
             let e = step(&mut t);
             if e.health.has(Health::STATE_RECOVERED) {
+                // the recovery restarts the severity window
+                assert!(e.health.has(Health::SEVERITY_WINDOW_FILLING));
                 recovered_at.get_or_insert(k);
                 clean_at = None;
-            } else if recovered_at.is_some() && e.health.0 & !Health::CONTACT == 0 {
+            } else if recovered_at.is_some()
+                && e.health.0 & !(Health::CONTACT | Health::SEVERITY_WINDOW_FILLING) == 0
+            {
                 clean_at.get_or_insert(k);
             }
         }

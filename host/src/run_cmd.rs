@@ -226,7 +226,43 @@ struct Compare {
     stuck_agree: u64,
     est_stuck: u64,
     true_stuck: u64,
-    max_severity: f64,
+    severity: SeverityStats,
+}
+
+/// Summary of the estimates' stick–slip severity: the maximum over full windows only
+/// (`Health::SEVERITY_WINDOW_FILLING` clear); a severity over a window that is still filling
+/// (start-up, after a recovery) is counted but not in the maximum, so that the spin-up
+/// transient does not read as stick–slip.
+#[derive(Debug, Default, Clone, Copy, PartialEq)]
+struct SeverityStats {
+    /// Largest full-window severity (None: no full window yet).
+    max_full: Option<f64>,
+    /// Estimates whose window was still filling.
+    filling: u64,
+}
+
+impl SeverityStats {
+    fn push(&mut self, e: &drilltwin_shared::Estimate) {
+        if e.health
+            .has(drilltwin_shared::Health::SEVERITY_WINDOW_FILLING)
+        {
+            self.filling += 1;
+        } else if e.severity.is_finite() {
+            self.max_full = Some(self.max_full.map_or(e.severity, |m| m.max(e.severity)));
+        }
+    }
+
+    /// "max severity …" for the summary line.
+    fn describe(&self) -> String {
+        let max = match self.max_full {
+            Some(m) => format!("{m:.2}"),
+            None => "n/a (no full window)".into(),
+        };
+        format!(
+            "max severity {max} (full windows; {} estimates before the window filled not counted)",
+            self.filling
+        )
+    }
 }
 
 /// Run it. Returns the process exit code's cause as an error.
@@ -260,7 +296,7 @@ pub fn run(cmd: &RunCmd, stop: &'static AtomicBool) -> anyhow::Result<()> {
         let x = e.estimate.input_time_s * rate;
         let k = x.round();
         let mut c = c2.borrow_mut();
-        c.max_severity = c.max_severity.max(e.estimate.severity);
+        c.severity.push(&e.estimate);
         if (x - k).abs() > 1e-6 || k < 0.0 {
             return;
         }
@@ -316,7 +352,7 @@ pub fn run(cmd: &RunCmd, stop: &'static AtomicBool) -> anyhow::Result<()> {
     let c = cmp.borrow();
     let nf = c.n.max(1) as f64;
     println!(
-        "twin vs truth at {} sample times: bit rpm mean {:.1} (truth {:.1}), RMS error {:.2} rpm; stuck {:.1} % of the time (truth {:.1} %), stick state agrees {:.1} %; max severity {:.2}",
+        "twin vs truth at {} sample times: bit rpm mean {:.1} (truth {:.1}), RMS error {:.2} rpm; stuck {:.1} % of the time (truth {:.1} %), stick state agrees {:.1} %; {}",
         c.n,
         c.est_sum / nf,
         c.true_sum / nf,
@@ -324,7 +360,7 @@ pub fn run(cmd: &RunCmd, stop: &'static AtomicBool) -> anyhow::Result<()> {
         100.0 * c.est_stuck as f64 / nf,
         100.0 * c.true_stuck as f64 / nf,
         100.0 * c.stuck_agree as f64 / nf,
-        c.max_severity
+        c.severity.describe()
     );
     println!(
         "kernel restarts {restarts}; {} estimates; rig time {:.1} s in {:.1} s wall",
@@ -342,4 +378,43 @@ pub fn run(cmd: &RunCmd, stop: &'static AtomicBool) -> anyhow::Result<()> {
         anyhow::bail!("accounting incomplete: {}", summary.accounting());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use drilltwin_shared::{Estimate, Health};
+
+    fn est(severity: f64, filling: bool) -> Estimate {
+        Estimate {
+            severity,
+            health: Health(if filling {
+                Health::SEVERITY_WINDOW_FILLING | Health::CONTACT
+            } else {
+                Health::CONTACT
+            }),
+            ..Estimate::default()
+        }
+    }
+
+    /// A start-up spike while the window fills is not the maximum; full windows are.
+    #[test]
+    fn severity_summary_ignores_filling_windows() {
+        let mut s = SeverityStats::default();
+        s.push(&est(42.66, true));
+        s.push(&est(3.0, true));
+        assert_eq!(s.max_full, None);
+        assert!(s.describe().contains("n/a"), "{}", s.describe());
+        s.push(&est(0.02, false));
+        s.push(&est(0.05, false));
+        s.push(&est(0.01, false));
+        assert_eq!(s.max_full, Some(0.05));
+        assert_eq!(s.filling, 2);
+        assert!(
+            s.describe()
+                .starts_with("max severity 0.05 (full windows; 2 "),
+            "{}",
+            s.describe()
+        );
+    }
 }

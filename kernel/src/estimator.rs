@@ -102,6 +102,12 @@ impl Severity {
         self.sum = sum;
     }
 
+    /// Does the window hold a full `window_s` of history (every slot filled)? Until then
+    /// [`Severity::value`] is over a shorter span.
+    pub fn full(&self) -> bool {
+        self.len == SLOTS
+    }
+
     /// `(max − min) / (2·max(mean, floor))` over the window (0 with no samples).
     pub fn value(&self) -> f64 {
         if self.len == 0 {
@@ -133,5 +139,27 @@ mod tests {
         assert_eq!(c.value(), 0.0);
         c.push(f64::NAN);
         assert!(c.value().is_finite());
+    }
+
+    /// The window is full after `window_s` of pushes (SLOTS decimated samples), not before,
+    /// and empty again after a reset.
+    #[test]
+    fn full_after_one_window() {
+        let dt = 1e-3;
+        let mut s = Severity::new(10.0, dt);
+        let steps = (10.0 / dt) as usize;
+        let mut first_full = None;
+        for k in 1..=steps + 100 {
+            s.push(12.0);
+            if s.full() {
+                first_full.get_or_insert(k);
+            }
+        }
+        let k = first_full.expect("never full");
+        // one slot every round(10 s / 1 ms / 256) = 39 steps, the first at once
+        assert_eq!(k, 1 + (SLOTS - 1) * 39, "full at step {k}");
+        assert!((k as f64 * dt - 10.0).abs() < 0.1, "{k}");
+        s.reset();
+        assert!(!s.full());
     }
 }

@@ -1040,6 +1040,9 @@ impl<const N: usize> Twin<N> {
         }
         let bit_speed = omega + self.to.v[b];
         self.severity.push(bit_speed);
+        if !self.severity.full() {
+            health.0 |= Health::SEVERITY_WINDOW_FILLING;
+        }
         let mut est = Estimate {
             time_s: self.time,
             input_time_s: input_time,

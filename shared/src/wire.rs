@@ -121,6 +121,10 @@ impl Health {
     pub const BIT_OFF_BOTTOM: u32 = 1 << 9;
     /// At least one node is in contact with the wellbore.
     pub const CONTACT: u32 = 1 << 10;
+    /// The stick–slip severity window is not full yet (after the start or a state recovery):
+    /// `severity` covers less than `sim.severity_window_s` and is not comparable with a full
+    /// window's (a start-up transient reads as a large severity). A state, not a fault.
+    pub const SEVERITY_WINDOW_FILLING: u32 = 1 << 11;
 
     /// Is `bit` set?
     pub const fn has(self, bit: u32) -> bool {
