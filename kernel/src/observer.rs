@@ -24,20 +24,18 @@
 //!
 //! * innovation: `e = T_meas − T̂⁻` (T̂⁻ the twin's surface torque after the previous step); used
 //!   only if the torque channel is valid and `|e| ≤ e_max`;
-//! * innovation statistics: `ē ← ē + α(τ_w)(e − ē)`, `ē₂ ← ē₂ + α(τ_w)(ē − ē₂)`,
-//!   `m ← m + α(τ_w)(e² − m)`, quality `RMS = √m` (flagged above the threshold);
-//! * injection of the innovation's fluctuation about its ramp-tracking mean `2ē − ē₂`:
-//!   `δ* = sat(sat((e − 2ē + ē₂)/Z, ±δ_max) − (ψ − ψ_hp)/τ_ψ, ±δ_max)`,
+//! * innovation statistics: `ē ← ē + α(τ_w)(e − ē)`, `m ← m + α(τ_w)(e² − m)`, quality
+//!   `RMS = √m` (flagged above the threshold);
+//! * injection of the innovation's fluctuation about its mean:
+//!   `δ* = sat(sat((e − ē)/Z, ±δ_max) − (ψ − ψ_hp)/τ_ψ, ±δ_max)`,
 //!   `δ ← δ + α(τ_inj)(δ* − δ)`, `ψ ← ψ + δ Δt`, with ψ the twin's top angle relative to the
-//!   measured one and `ψ_hp = c (ē − ē₂)/Z`, `c = Δt (1 − α(τ_w))/α(τ_w) ≈ τ_w`, the angle that
-//!   the mean-free injection itself accumulates (exactly `Σ Δt (e − 2ē + ē₂)/Z` for these
-//!   low-passes, bounded). The mean of e is a parameter error (friction, wall contact), left to
-//!   the adaptation below: injected, it would turn the whole twin at ē/Z off the measured mean
-//!   speed (the open-loop twin's mean speed is right by construction). The second stage makes
-//!   the slow drift of ē while the friction adapts (τ_μ ≫ τ_w) not leak into δ either. The weak
-//!   restore of the rest (saturation, lag; τ_ψ ≫ stick–slip period) keeps the twin's mean top
-//!   speed equal to the measured one. With the torque unused, `δ* = 0`: the twin relaxes to the
-//!   open-loop boundary.
+//!   measured one and `ψ_hp = c ē/Z`, `c = Δt (1 − α(τ_w))/α(τ_w) ≈ τ_w`, the angle that the
+//!   mean-free injection itself accumulates (exactly `Σ Δt (e − ē)/Z` for the low-pass ē,
+//!   bounded). The mean of e is a parameter error (friction, wall contact), left to the
+//!   adaptation below: injected, it would turn the whole twin at ē/Z off the measured mean speed
+//!   (the open-loop twin's mean speed is right by construction). The weak restore of the rest
+//!   (saturation, lag; τ_ψ ≫ stick–slip period) keeps the twin's mean top speed equal to the
+//!   measured one. With the torque unused, `δ* = 0`: the twin relaxes to the open-loop boundary.
 //! * friction scales, bit `s` (on μ_c and μ_s) and wall `s_w` (on the wellbore contact
 //!   friction μ_w, MODEL.md §6 eq. 8): a normalised-gradient step on the mean torque balance
 //!   `T̄ ≈ s·T_ref + s_w·T_w + …` with the sensitivities `g_b = T_ref = max(W R_b μ_b(Ω), 100 N·m)`
@@ -169,7 +167,8 @@ pub struct Observer {
     psi: f64,
     e: f64,
     e_mean: f64,
-    e_mean2: f64,
+    /// ē when the injection state was last reset (ψ_hp is counted from there).
+    e_mean0: f64,
     e_ms: f64,
     e_hook: f64,
     hook_lp: Option<(f64, f64)>,
@@ -189,7 +188,7 @@ impl Observer {
             psi: 0.0,
             e: 0.0,
             e_mean: 0.0,
-            e_mean2: 0.0,
+            e_mean0: 0.0,
             e_ms: 0.0,
             e_hook: 0.0,
             hook_lp: None,
@@ -276,10 +275,8 @@ impl Observer {
                 self.e = e;
                 self.e_mean += p.a_win * (e - self.e_mean);
                 self.e_ms += p.a_win * (e * e - self.e_ms);
-                // Only the innovation's fluctuation about its ramp-tracking mean 2ē − ē₂ is
-                // injected (module head).
-                self.e_mean2 += p.a_win * (self.e_mean - self.e_mean2);
-                let raw = (e - (2.0 * self.e_mean - self.e_mean2)) / p.impedance;
+                // Only the innovation's fluctuation about its mean is injected (module head).
+                let raw = (e - self.e_mean) / p.impedance;
                 let sat = raw.clamp(-p.max_delta, p.max_delta);
                 if sat != raw {
                     flags |= EstimatorFlags::SATURATED;
@@ -298,7 +295,7 @@ impl Observer {
                     (self.wall_scale + step * r).clamp(p.wall_scale_min, p.wall_scale_max);
                 // ψ_hp, the angle the mean-free injection accumulates by construction, is not
                 // restored (restoring it would re-introduce the mean speed error).
-                let psi_hp = p.hp_s * (self.e_mean - self.e_mean2) / p.impedance;
+                let psi_hp = p.hp_s * (self.e_mean - self.e_mean0) / p.impedance;
                 (sat - (self.psi - psi_hp) / p.restore_s).clamp(-p.max_delta, p.max_delta)
             }
             None => {
@@ -340,7 +337,7 @@ impl Observer {
         self.delta = 0.0;
         self.psi = 0.0;
         // ψ_hp = 0 as well, so that the restore starts from no angle error.
-        self.e_mean2 = self.e_mean;
+        self.e_mean0 = self.e_mean;
     }
 
     /// Write the estimator fields of an estimate.
