@@ -585,8 +585,8 @@ pub struct EstimatorConfig {
     pub angle_restore_time_s: f64,
     /// Window of the innovation statistics (low-pass mean and RMS), s (≈ one stick–slip period).
     pub innovation_window_s: f64,
-    /// Estimate-quality threshold on the torque innovation RMS, kN·m (flag above it). 1.0 is more
-    /// than 2.5× the largest RMS of the calibration runs (0.39 kN·m at 1 Hz, `--seed 1000`).
+    /// Estimate-quality threshold on the torque innovation RMS, kN·m (flag above it). 1.0 is
+    /// ≈ 2.4× the largest RMS of the calibration runs (0.41 kN·m at 1 Hz, `--seed 1000`).
     pub quality_threshold_knm: f64,
     /// A torque innovation larger than this is implausible and not used, kN·m.
     pub max_torque_innovation_knm: f64,
@@ -600,8 +600,7 @@ pub struct EstimatorConfig {
     /// adaptation shares the mean torque innovation between the bit and the wellbore contact in
     /// proportion to each one's part of the twin's torque (only with contact). The bounds
     /// 0.5–2 around the nominal 0.25 span the usual field friction factors (≈ 0.15–0.5); set from
-    /// that, not tuned (checked on `--seed 1000` and on the contact cases of calibration seeds
-    /// 1001–1006, never on the evaluation seeds).
+    /// that, not tuned (checked on `--seed 1000`, never tuned on the evaluation seeds).
     pub wall_friction_scale_min: f64,
     /// Upper bound of the wall-friction scale on μ_w.
     pub wall_friction_scale_max: f64,
