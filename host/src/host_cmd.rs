@@ -259,6 +259,8 @@ impl Out<'_> {
             (Health::STATE_RECOVERED, " recovered"),
             (Health::INPUT_REJECTED, " input-rejected"),
             (Health::HELD_SPEED, " held-speed"),
+            // the severity shown is over a window that is still filling (start, recovery)
+            (Health::SEVERITY_WINDOW_FILLING, " severity-filling"),
         ] {
             if self.last_health & bit != 0 {
                 health.push_str(name);
