@@ -86,6 +86,8 @@ fn bounded_on_bad_channels() {
         let x = cfg.estimator.clone();
         let max_delta = x.max_speed_correction_rpm * std::f64::consts::PI / 30.0;
         let mut tw = twin::<32>(&cfg);
+        // The plant the biased sensor measures: an open-loop twin of the same string.
+        let mut plant = twin::<32>(&small(false));
         let mut last = *tw.estimate();
         let mut state = 12345u64;
         let mut rnd = || {
@@ -97,9 +99,12 @@ fn bounded_on_bad_channels() {
         for k in 1..=120_000u64 {
             let t = k as f64 * 1e-3;
             let mut u = SurfaceInput::new(t, OMEGA, 140e3, false);
-            // measured = twin's own torque × 1.5 (a biased sensor) + 10 % noise
-            u.surface_torque_nm = last.surface_torque_nm * 1.5 + 2e3 * rnd();
-            u.hook_load_n = last.hook_load_n + 5e3 * rnd();
+            let truth = plant.step(&u);
+            // measured = the plant's torque × 1.5 (a biased sensor) + 10 % noise. Not the
+            // estimating twin's own torque × 1.5, as this test once had: that closes a
+            // positive feedback e = 0.5 T̂ that no rig has (it rings the mean-free injection).
+            u.surface_torque_nm = truth.surface_torque_nm * 1.5 + 2e3 * rnd();
+            u.hook_load_n = truth.hook_load_n + 5e3 * rnd();
             u.valid = Channels::all();
             let phase = (k / 5000) % 4;
             match phase {
@@ -163,4 +168,35 @@ fn estimator_beats_open_loop_in_a_reduced_evaluation() {
     let (e, l) = overall(&refs);
     assert!(e.bit_rpm_rms_pct <= 5.0, "{e:?}");
     assert!(e.wob_rms_kn < l.wob_rms_kn, "{e:?} vs {l:?}");
+}
+
+/// The severity window fills for `sim.severity_window_s` after the start: until then every
+/// estimate carries `Health::SEVERITY_WINDOW_FILLING` (its severity covers a shorter span, and
+/// the spin-up from rest reads as a large one), afterwards none does.
+#[test]
+fn severity_window_filling_is_flagged_until_full() {
+    big_stack(|| {
+        let cfg = small(false);
+        let window_steps = (cfg.sim.severity_window_s / cfg.sim.dt_s).round() as u64;
+        let mut t = twin::<32>(&cfg);
+        assert!(t.estimate().health.has(Health::SEVERITY_WINDOW_FILLING));
+        let (mut last_filling, mut first_full) = (0u64, None);
+        for k in 1..=window_steps + 2_000 {
+            let e = t.step(&SurfaceInput::new(k as f64 * 1e-3, OMEGA, 140e3, false));
+            if e.health.has(Health::SEVERITY_WINDOW_FILLING) {
+                last_filling = k;
+                assert!(first_full.is_none(), "filling again at step {k}");
+            } else {
+                first_full.get_or_insert(k);
+            }
+        }
+        let full = first_full.expect("the severity window never filled");
+        assert_eq!(full, last_filling + 1);
+        // full within 1 % of the window (the ring's decimation rounds the slot spacing)
+        let off = (full as f64 - window_steps as f64).abs() / window_steps as f64;
+        assert!(
+            off < 0.01,
+            "full at step {full} for a {window_steps}-step window"
+        );
+    });
 }
