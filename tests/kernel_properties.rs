@@ -183,8 +183,8 @@ fn node_iteration_stops_at_the_bound_and_flags() {
 /// steady state with its top node thrown into the wall settles into heavy, partly rolling
 /// contact (up to ≈ 1 MN, contact points inside the friction band, nodes arriving at the wall
 /// with the dashpot active). Solving torsion and lateral one after the other, the direct
-/// solver left 63 % of these steps unconverged even with 30 iterations (the friction flipped
-/// sign from pass to pass); the coupled 5×5 contact chain with its two safeguards
+/// solver left 69 % of these steps unconverged at 1 ms and 58 % at 0.1 ms, even with 30
+/// iterations (the friction flipped sign from pass to pass); the coupled 5×5 contact chain with its two safeguards
 /// (kernel/src/solver/direct.rs) must converge on every step at dt = 0.1 ms and on all but a
 /// handful at the default 1 ms (≤ 0.2 %; 10 of 10^4 measured when this test was written),
 /// within the default bound of 8 iterations.

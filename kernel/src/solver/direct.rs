@@ -36,7 +36,7 @@
 //!
 //! Two safeguards keep the Newton iteration from cycling on the non-smooth parts of the law
 //! (found on the rolling-contact regime of an eccentric BHA, where it otherwise failed to
-//! converge on half of the steps):
+//! converge on 58–69 % of the steps, even with 30 iterations):
 //! * a node whose friction was saturated on opposite sides at the last two iterates is
 //!   linearised with the band law `s = v_rel / v_ε` (exact inside the band, where the
 //!   solution of such a node lies) instead of the saturated law, whose zero slope throws the
