@@ -21,6 +21,28 @@ fn state_vec<const N: usize>(t: &drilltwin::kernel::Twin<N>) -> (Vec<f64>, Vec<f
     (tr, rot)
 }
 
+/// The paper case at 64 elements and `dt_s`, started from the steady state, with a 20 mm
+/// eccentric mass on every BHA section (live lateral DOFs, wall contact).
+fn eccentric_bha_case(dt_s: f64) -> Config {
+    let mut c = Config::paper(true);
+    c.sim.elements = 64;
+    c.sim.dt_s = dt_s;
+    c.sim.initial = drilltwin::shared::config::Initial::Steady;
+    for s in c.string.sections.iter_mut() {
+        if s.kind.is_bha() {
+            s.eccentricity_mm = 20.0;
+        }
+    }
+    c
+}
+
+/// Put the node at the top of the BHA 1 mm into the wall, moving outward at 0.5 m/s.
+fn throw_bha_top_into_wall(t: &mut drilltwin::kernel::Twin<64>) {
+    let i = t.model().bha_top.expect("paper BHA");
+    let r = t.model().wall[i].expect("wall").clearance + 1e-3;
+    t.perturb_lateral(i, [r, 0.0], [0.5, 0.0]);
+}
+
 /// Item 3: converged node iteration equals the direct block-tridiagonal solve to 1e-6 relative
 /// (on the step increment), both on the linear system and with the bit nonlinearities active.
 #[test]
@@ -88,21 +110,11 @@ fn node_iteration_converged_equals_direct_solve() {
 #[test]
 fn direct_with_contact_equals_node_iteration() {
     big_stack(|| {
-        let mut base = Config::paper(true);
-        base.sim.elements = 64;
-        base.sim.dt_s = 1e-4;
+        let mut base = eccentric_bha_case(1e-4);
         base.sim.tolerance = 1e-12;
         base.sim.max_sweeps = 400;
-        base.sim.initial = drilltwin::shared::config::Initial::Steady;
-        for s in base.string.sections.iter_mut() {
-            if s.kind.is_bha() {
-                s.eccentricity_mm = 20.0;
-            }
-        }
         let mut a = twin::<64>(&base);
-        let i = a.model().bha_top.expect("paper BHA");
-        let r = a.model().wall[i].expect("wall").clearance + 1e-3;
-        a.perturb_lateral(i, [r, 0.0], [0.5, 0.0]);
+        throw_bha_top_into_wall(&mut a);
         run(&mut a, 2_000, OMEGA, 140e3, true, 1000);
         let mut contact_steps = 0;
         for _ in 0..300 {
@@ -192,19 +204,8 @@ fn node_iteration_stops_at_the_bound_and_flags() {
 fn direct_converges_in_heavy_rolling_contact() {
     big_stack(|| {
         for (dt, steps, max_unconverged) in [(1e-4, 60_000u64, 0usize), (1e-3, 10_000, 20)] {
-            let mut cfg = Config::paper(true);
-            cfg.sim.elements = 64;
-            cfg.sim.dt_s = dt;
-            cfg.sim.initial = drilltwin::shared::config::Initial::Steady;
-            for s in cfg.string.sections.iter_mut() {
-                if s.kind.is_bha() {
-                    s.eccentricity_mm = 20.0;
-                }
-            }
-            let mut t = twin::<64>(&cfg);
-            let i = t.model().bha_top.expect("paper BHA");
-            let r = t.model().wall[i].expect("wall").clearance + 1e-3;
-            t.perturb_lateral(i, [r, 0.0], [0.5, 0.0]);
+            let mut t = twin::<64>(&eccentric_bha_case(dt));
+            throw_bha_top_into_wall(&mut t);
             let es = run(&mut t, steps, OMEGA, 140e3, true, 1);
             let unconverged = es
                 .iter()

@@ -243,6 +243,8 @@ pub struct Twin<const N: usize> {
     mu_nominal: (f64, f64),
     /// The configured wellbore contact friction μ_w the estimator's wall-friction scale scales.
     mu_wall_nominal: f64,
+    /// The μ_w currently written into `model.wall` (the nominal one until the scale moves).
+    mu_wall_applied: f64,
     /// Buoyed weight of the string G_b, N (the estimator's static axial balance).
     buoyed_weight: f64,
     estimate: Estimate,
@@ -333,6 +335,7 @@ impl<const N: usize> Twin<N> {
             )),
             mu_nominal: (model.bit.mu_c, model.bit.mu_s),
             mu_wall_nominal: cfg.contact.friction,
+            mu_wall_applied: cfg.contact.friction,
             buoyed_weight: 0.0,
             estimate: Estimate::default(),
             model,
@@ -577,9 +580,14 @@ impl<const N: usize> Twin<N> {
             let s = self.observer.friction_scale();
             self.model.bit.mu_c = self.mu_nominal.0 * s;
             self.model.bit.mu_s = self.mu_nominal.1 * s;
+            // Only written when the scale moved (a loop over every node's wall otherwise costs
+            // ≈ 8 Ir per node on every step: benches/README, gungraun).
             let mu_w = self.mu_wall_nominal * self.observer.wall_friction_scale();
-            for wall in self.model.wall.iter_mut().flatten() {
-                wall.friction = mu_w;
+            if mu_w != self.mu_wall_applied {
+                for wall in self.model.wall.iter_mut().flatten() {
+                    wall.friction = mu_w;
+                }
+                self.mu_wall_applied = mu_w;
             }
             omega_new += self.observer.speed_correction();
             w0 = (w0 + self.observer.wob_offset()).max(0.0);
