@@ -21,6 +21,14 @@ fn state_vec<const N: usize>(t: &drilltwin::kernel::Twin<N>) -> (Vec<f64>, Vec<f
     (tr, rot)
 }
 
+/// Largest |x_i − y_i|.
+fn max_abs_diff(x: &[f64], y: &[f64]) -> f64 {
+    x.iter()
+        .zip(y)
+        .map(|(p, q)| (p - q).abs())
+        .fold(0.0, f64::max)
+}
+
 /// The paper case at 64 elements and `dt_s`, started from the steady state, with a 20 mm
 /// eccentric mass on every BHA section (live lateral DOFs, wall contact).
 fn eccentric_bha_case(dt_s: f64) -> Config {
@@ -76,15 +84,9 @@ fn node_iteration_converged_equals_direct_solve() {
             );
             let (ta, ra) = state_vec(&a);
             let (tb, rb) = state_vec(&b);
-            let inc = |x: &[f64], y: &[f64]| {
-                x.iter()
-                    .zip(y)
-                    .map(|(p, q)| (p - q).abs())
-                    .fold(0.0, f64::max)
-            };
-            let (inc_t, inc_r) = (inc(&ta, &before.0), inc(&ra, &before.1));
-            let err_t = inc(&ta, &tb) / inc_t;
-            let err_r = inc(&ra, &rb) / inc_r;
+            let (inc_t, inc_r) = (max_abs_diff(&ta, &before.0), max_abs_diff(&ra, &before.1));
+            let err_t = max_abs_diff(&ta, &tb) / inc_t;
+            let err_r = max_abs_diff(&ra, &rb) / inc_r;
             println!(
                 "linear {linear}: sweeps {} vs iterations {}; rel. diff translations {err_t:.2e} rotations {err_r:.2e}",
                 eb.sweeps, ea.sweeps
@@ -132,14 +134,8 @@ fn direct_with_contact_equals_node_iteration() {
             contact_steps += usize::from(ea.health.has(Health::CONTACT));
             let (ta, ra) = state_vec(&a);
             let (tb, rb) = state_vec(&b);
-            let inc = |x: &[f64], y: &[f64]| {
-                x.iter()
-                    .zip(y)
-                    .map(|(p, q)| (p - q).abs())
-                    .fold(0.0, f64::max)
-            };
-            let err_t = inc(&ta, &tb) / inc(&ta, &before.0).max(1e-12);
-            let err_r = inc(&ra, &rb) / inc(&ra, &before.1).max(1e-12);
+            let err_t = max_abs_diff(&ta, &tb) / max_abs_diff(&ta, &before.0).max(1e-12);
+            let err_r = max_abs_diff(&ra, &rb) / max_abs_diff(&ra, &before.1).max(1e-12);
             assert!(
                 err_t < 1e-6 && err_r < 1e-6,
                 "t = {}: direct differs from node iteration: {err_t:e} {err_r:e}",

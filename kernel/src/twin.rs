@@ -182,8 +182,6 @@ pub(crate) struct Work<const N: usize> {
     pub la_rhs: [V4; N],
     /// Contact evaluated at the current iterate.
     pub contact: [ContactForce; N],
-    /// Whirl part of the contact sliding speed (v ẇ − w v̇)/r at the current iterate, m/s.
-    pub whirl: [f64; N],
     /// Bit results of the current iterate.
     pub bit_force: f64,
     pub bit_torque: f64,
@@ -308,7 +306,6 @@ impl<const N: usize> Twin<N> {
                 la_w: [M4::zeros(); N],
                 la_rhs: [V4::zeros(); N],
                 contact: [ContactForce::default(); N],
-                whirl: [0.0; N],
                 bit_force: 0.0,
                 bit_torque: 0.0,
                 bit_stuck: true,

@@ -193,7 +193,6 @@ impl<const N: usize> Twin<N> {
                     }
                 }
                 self.work.contact_change[i] = change;
-                self.work.whirl[i] = c.whirl;
                 self.work.contact[i] = c;
             }
         }

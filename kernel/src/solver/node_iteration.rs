@@ -78,7 +78,7 @@ impl<const N: usize> Twin<N> {
             match self.model.wall[i] {
                 Some(wall) if self.work.contact[i].normal > 0.0 => {
                     let normal = self.work.contact[i].normal;
-                    let whirl = self.work.whirl[i];
+                    let whirl = self.work.contact[i].whirl;
                     let mut phi = self.work.to_x[i];
                     for _ in 0..FRICTION_NEWTON {
                         let (t, rate) = wall.friction_torque(normal, whirl, self.spin(i, phi));
@@ -119,7 +119,6 @@ impl<const N: usize> Twin<N> {
                         c = wall.evaluate([x[0], x[1]], self.la_pos_vel(i, &x), spin, nm.a1);
                     }
                 }
-                self.work.whirl[i] = c.whirl;
                 self.work.contact[i] = c;
             }
             x
