@@ -20,6 +20,17 @@
 //! 0x55b0ec8248b85e33, eccentric_contact_node_iteration 0x99962e696e6adee4,
 //! eccentric_frozen_force_bit 0x8ab353036810732c. The paper cases (lateral DOFs exactly zero)
 //! did not change.
+//!
+//! Re-recorded again (branch rigday, issue 14 item 1): the WOB set-point now reaches the string
+//! through the axial top feed (`kernel/src/feed.rs`: a rate-bounded two-stage low-pass moving
+//! the top, stretch formulation) instead of a jump of the rock surface within one step
+//! (PHYSICS-REVIEW §C1). With a constant set-point every increment of the feed is exactly zero,
+//! so `paper_case_open_loop` did not change. The five cases with measured hook load run the
+//! estimator's WOB offset, which varies from step to step and now moves the feed: they changed,
+//! as they must. Before: paper_case_with_estimator 0x7a53794e02407fba, paper_case_hostile_input
+//! 0x6a20d07a6b05ba5b, eccentric_contact_direct 0x6ad50f89b90cf1d4,
+//! eccentric_contact_node_iteration 0xd42b313079d35fb2, eccentric_frozen_force_bit
+//! 0xc35a4578858ca77a.
 
 use drilltwin_kernel::{Config, Estimate, SurfaceInput, Twin};
 use drilltwin_shared::config::{Initial, Solver};
@@ -143,7 +154,7 @@ fn paper_case_with_estimator() {
     cfg.sim.elements = 32;
     let (h, last) = run::<32>(&cfg, 2000, |_| {}, |k, t, prev| measured(k, t, prev, true));
     assert!(last.friction_scale != 1.0 && last.wob_offset_n != 0.0);
-    check("paper_case_with_estimator", h, 0x7a53794e02407fba, &last);
+    check("paper_case_with_estimator", h, 0xe767094f6b0e7f1a, &last);
 }
 
 /// Hostile input: NaN and out-of-range values, missing channels, a bad tool code, and a time
@@ -176,7 +187,7 @@ fn paper_case_hostile_input() {
         },
     );
     assert!(last.input_time_s < 1.0, "the clock re-anchored");
-    check("paper_case_hostile_input", h, 0x6a20d07a6b05ba5b, &last);
+    check("paper_case_hostile_input", h, 0x3accebe5651bedce, &last);
 }
 
 /// The paper case with a 20 mm eccentric mass on every BHA section, started steady, the node at
@@ -208,7 +219,7 @@ fn eccentric_contact_direct() {
     let (h, last) = run::<32>(&cfg, 1500, throw_into_wall, |k, t, prev| {
         measured(k, t, prev, true)
     });
-    check("eccentric_contact_direct", h, 0x6ad50f89b90cf1d4, &last);
+    check("eccentric_contact_direct", h, 0xef7e31530488cb44, &last);
 }
 
 #[test]
@@ -220,7 +231,7 @@ fn eccentric_contact_node_iteration() {
     check(
         "eccentric_contact_node_iteration",
         h,
-        0xd42b313079d35fb2,
+        0x1ae996ea9f6a8ea9,
         &last,
     );
 }
@@ -236,5 +247,5 @@ fn eccentric_frozen_force_bit() {
     let (h, last) = run::<32>(&cfg, 1000, throw_into_wall, |k, t, prev| {
         measured(k, t, prev, false)
     });
-    check("eccentric_frozen_force_bit", h, 0xc35a4578858ca77a, &last);
+    check("eccentric_frozen_force_bit", h, 0xe8f955ef00577447, &last);
 }

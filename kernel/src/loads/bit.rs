@@ -192,8 +192,10 @@ pub enum Axial {
 }
 
 /// Solve the bit's axial equation `k̂ u = b − F_bit(u)`. `rock_u` is the rock-surface position
-/// u_r, `harmonic` the W_a sin(nΩt) term, `w_applied` the force W(t) for Option A. Returns the
-/// solved displacement and the bit force (≥ 0 for the rock spring; bit bounce gives 0).
+/// u_r and `rock_v` its velocity u̇_r in the frame of `u` (the dashpot acts on u̇ − u̇_r; in the
+/// twin's frame, which moves with the top, u̇_r is minus the top's feed speed), `harmonic` the
+/// W_a sin(nΩt) term, `w_applied` the force W(t) for Option A. Returns the solved displacement
+/// and the bit force (≥ 0 for the rock spring; bit bounce gives 0).
 #[allow(clippy::too_many_arguments)]
 pub fn solve_axial(
     model: Axial,
@@ -202,6 +204,7 @@ pub fn solve_axial(
     b: f64,
     h: History,
     rock_u: f64,
+    rock_v: f64,
     harmonic: f64,
     w_applied: f64,
 ) -> (f64, f64) {
@@ -211,7 +214,9 @@ pub fn solve_axial(
             // F(u) = kt·u + c0, exact for the piecewise-linear spring.
             let kt = stiffness + damping * nm.a1;
             // The dashpot's velocity at u = 0 (Newmark-consistent).
-            let c0 = -stiffness * rock_u + damping * nm.velocity(0.0, h.u, h.v, h.a) + harmonic;
+            let c0 = -stiffness * rock_u
+                + damping * (nm.velocity(0.0, h.u, h.v, h.a) - rock_v)
+                + harmonic;
             let u = (b - c0) / (khat + kt);
             let f = kt * u + c0;
             if f > 0.0 { (u, f) } else { (b / khat, 0.0) }
@@ -326,11 +331,11 @@ mod tests {
         };
         let h = History::default();
         // bit above the rock: no force
-        let (u, f) = solve_axial(m, &nm, 1e9, -1e6, h, 0.0, 0.0, 0.0);
+        let (u, f) = solve_axial(m, &nm, 1e9, -1e6, h, 0.0, 0.0, 0.0, 0.0);
         assert_eq!(f, 0.0);
         assert!((u + 1e-3).abs() < 1e-12);
         // pushed into the rock: force = k_r·u, equilibrium k̂u = b − F
-        let (u, f) = solve_axial(m, &nm, 1e9, 1.5e6, h, 0.0, 0.0, 0.0);
+        let (u, f) = solve_axial(m, &nm, 1e9, 1.5e6, h, 0.0, 0.0, 0.0, 0.0);
         assert!((f - 5e8 * u).abs() < 1e-6);
         assert!((1e9 * u - (1.5e6 - f)).abs() < 1e-6);
     }

@@ -125,8 +125,10 @@ impl<const N: usize> Twin<N> {
             ya[i] = nm.mass_term(self.ax.x[i], self.ax.v[i], self.ax.a[i]);
             za[i] = nm.damp_term(self.ax.x[i], self.ax.v[i], self.ax.a[i]);
         }
+        // Fluid drag acts on the absolute axial speed, stored + the top's feed speed.
+        let top_v = self.loads.top_v;
         for i in 0..N {
-            self.work.ax_r[i] = self.sys.gravity[i]
+            self.work.ax_r[i] = self.sys.gravity[i] - self.sys.ax_c[i] * top_v
                 + self.sys.ax_m.row_mul(ya, i)
                 + beta * self.sys.ax_k.row_mul(za, i)
                 + self.sys.ax_c[i] * za[i];

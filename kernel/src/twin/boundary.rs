@@ -1,15 +1,20 @@
-//! Stage 3 of [`Twin::step`]: the top drive and the boundary values of the step. The top speed
-//! Ω is piecewise constant per step; because the stored torsional DOF is the twist relative to
-//! the top (MODEL.md §3.1), a speed change ΔΩ shifts every relative twist rate by −ΔΩ so that the
-//! absolute node speeds stay continuous. Then the clock, the top angle θ_top (wrapped: it only
-//! feeds periodic terms), the WOB harmonic `W_a sin(n θ_top)` and rock position (§3.2), and the
-//! time since the impact tool was switched on (§5).
+//! Stage 3 of [`Twin::step`]: the top drive, the top feed and the boundary values of the step.
+//! The top speed Ω is piecewise constant per step; because the stored torsional DOF is the twist
+//! relative to the top (MODEL.md §3.1), a speed change ΔΩ shifts every relative twist rate by
+//! −ΔΩ so that the absolute node speeds stay continuous. The axial top is fed the same way
+//! (the stretch formulation): the stored axial DOF is u − u_top, the top's feed speed u̇_top
+//! (from the WOB set-point through [`crate::feed`]) is piecewise constant per step and a change
+//! shifts every relative axial velocity by −Δu̇_top; the rock, fixed in the hole, sits at
+//! u_r − u_top in that frame and moves at −u̇_top. Then the clock, the top angle θ_top (wrapped:
+//! it only feeds periodic terms), the WOB harmonic `W_a sin(n θ_top)` (§3.2), and the time since
+//! the impact tool was switched on (§5).
 
 use super::{StepLoads, Twin};
 
 impl<const N: usize> Twin<N> {
-    /// Turn the top at `omega` (rad/s) for this step with WOB set-point `w0` (N): shift the
-    /// relative twist rates, advance the clock, and set the step's boundary loads.
+    /// Turn the top at `omega` (rad/s) for this step and feed it towards WOB set-point `w0` (N):
+    /// shift the relative twist rates and axial velocities, advance the clock, and set the
+    /// step's boundary loads.
     #[inline]
     pub(super) fn apply_boundary(&mut self, omega: f64, w0: f64) {
         let dt = self.nm.dt;
@@ -20,6 +25,14 @@ impl<const N: usize> Twin<N> {
             }
         }
         self.omega = omega;
+        let v_before = self.feed.speed_m_s();
+        let (w_feed, top_u, top_v) = self.feed.step(&self.feed_params, w0);
+        let d_v = top_v - v_before;
+        if d_v != 0.0 {
+            for v in self.ax.v.iter_mut() {
+                *v -= d_v;
+            }
+        }
         self.steps += 1;
         self.time = self.steps as f64 * dt;
         self.theta_top = wrap_angle(self.theta_top + omega * dt);
@@ -27,9 +40,11 @@ impl<const N: usize> Twin<N> {
         let harmonic = self.model.wob_amplitude * libm::sin(self.model.bit_factor * self.theta_top);
         self.loads = StepLoads {
             omega,
-            rock_u: self.rock_position(w0),
+            rock_u: self.rock_u - top_u,
+            rock_v: -top_v,
+            top_v,
             harmonic,
-            w_applied: (w0 + harmonic).max(0.0),
+            w_applied: (w_feed + harmonic).max(0.0),
         };
         let tool_on = self.last_good.tool_on != 0 && self.model.tool.is_some();
         self.tool_on_since = match (tool_on, self.tool_on_since) {
@@ -89,6 +104,35 @@ mod tests {
         assert_eq!(t.steps, 1);
         assert_eq!(t.time, t.nm.dt);
         assert_eq!(t.loads.omega, t.omega);
+    }
+
+    /// A change of the WOB set-point feeds the top (stretch formulation): the rock does not
+    /// move in the hole, the top's feed speed jumps by what the feed gives and the relative axial
+    /// velocities by minus that, so absolute axial speeds are continuous; the rock's position in
+    /// the twin's frame is its place in the hole minus the top position. A constant set-point
+    /// leaves the rock exactly where the static state put it.
+    #[test]
+    fn wob_change_feeds_the_top_and_keeps_absolute_axial_speeds() {
+        let mut t = paper(|_| {});
+        let rock = t.rock_position(t.model.wob);
+        t.apply_boundary(t.omega, t.model.wob);
+        assert_eq!(t.loads.rock_u.to_bits(), rock.to_bits());
+        assert_eq!((t.loads.top_v, t.feed.position_m()), (0.0, 0.0));
+        for k in 0..50 {
+            let before: [f64; 32] = core::array::from_fn(|i| t.ax.v[i] + t.feed.speed_m_s());
+            t.apply_boundary(t.omega, t.model.wob + 50e3);
+            for (i, b) in before.iter().enumerate() {
+                assert!(
+                    (t.ax.v[i] + t.loads.top_v - b).abs() < 1e-15,
+                    "step {k} node {i}"
+                );
+            }
+            assert_eq!(t.loads.top_v, t.feed.speed_m_s());
+            assert_eq!(t.loads.rock_v, -t.loads.top_v);
+            assert_eq!(t.loads.rock_u, t.rock_u - t.feed.position_m());
+            assert_eq!(t.rock_u, rock, "the rock stays in the hole");
+        }
+        assert!(t.loads.top_v > 0.0 && t.feed.position_m() > 0.0, "fed down");
     }
 
     /// The tool's pulse clock starts at the beginning of the first step with the tool on and

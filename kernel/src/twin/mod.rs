@@ -24,6 +24,10 @@
 //!
 //! Twist formulation: the torsional DOF stored is φ = θx − θ_top (MODEL.md §3.1), so nothing
 //! grows without bound; fluid drag, bit and contact friction use the absolute speed Ω + φ̇.
+//! Stretch formulation, the same for the axial DOF: stored u − u_top, with the top fed by the
+//! WOB set-point through [`crate::feed`] (never a jump of the rock, PHYSICS-REVIEW §C1); fluid
+//! drag and the rock dashpot use the absolute speed u̇ + u̇_top, and [`Twin::node`] reports the
+//! absolute u and u̇.
 
 mod assemble;
 mod boundary;
@@ -37,10 +41,12 @@ mod static_state;
 mod update;
 
 use drilltwin_shared::config::{Config, ConfigError, GeometricUpdate, Initial, Solver};
+use drilltwin_shared::units::kn_to_n;
 use drilltwin_shared::wire::{Estimate, Health, SurfaceInput};
 
 use crate::estimate::estimator::{self, Estimator};
 use crate::estimate::severity::Severity;
+use crate::feed::{Feed, FeedParams};
 use crate::model::Model;
 use crate::newmark::Newmark;
 use crate::solver::V4;
@@ -74,6 +80,11 @@ pub struct Twin<const N: usize> {
     /// Free-hanging bit displacement (W = 0) and the string's axial compliance at the bit.
     bit_u_free: f64,
     bit_compliance: f64,
+    /// The rock surface in the hole (absolute; the top's initial frame), m.
+    rock_u: f64,
+    /// The axial top feed from the WOB set-point (`crate::feed`) and its parameters.
+    feed: Feed,
+    feed_params: FeedParams,
     steps: u64,
     time: f64,
     theta_top: f64,
@@ -126,6 +137,9 @@ impl<const N: usize> Twin<N> {
             lateral_live: false,
             bit_u_free: 0.0,
             bit_compliance: 0.0,
+            rock_u: 0.0,
+            feed: Feed::new(model.wob),
+            feed_params: FeedParams::new(1.0, 1.0, 0.0, cfg.sim.dt_s),
             steps: 0,
             time: 0.0,
             theta_top: 0.0,
@@ -151,6 +165,13 @@ impl<const N: usize> Twin<N> {
         twin.lateral_live = twin.sys.any_ecc;
         twin.buoyed_weight = twin.sys.top_gravity + twin.sys.gravity.iter().sum::<f64>();
         twin.calibrate_bit();
+        twin.rock_u = twin.rock_position(twin.model.wob);
+        twin.feed_params = FeedParams::new(
+            cfg.operation.wob_feed_time_constant_s,
+            kn_to_n(cfg.operation.wob_feed_rate_kn_s),
+            twin.top_to_rock_compliance(),
+            cfg.sim.dt_s,
+        );
         let (omega, wob) = match cfg.sim.initial {
             Initial::Rest => (0.0, twin.model.wob),
             Initial::Steady => (twin.model.surface_speed, twin.model.wob),
@@ -177,7 +198,7 @@ impl<const N: usize> Twin<N> {
         self.assemble(&mut health);
         let (sweeps, residual) = self.solve(&mut health);
         self.update();
-        self.output(omega, w0, sweeps, residual, health)
+        self.output(omega, sweeps, residual, health)
     }
 
     /// The model (geometry, properties, probes).
@@ -203,6 +224,23 @@ impl<const N: usize> Twin<N> {
     /// Number of steps taken.
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// The axial top feed: its WOB (N), the top position (m, + down from the initial static
+    /// state) and the top's feed speed in the last step (m/s). The absolute axial displacement
+    /// and speed of a node are the stored ones plus these ([`Twin::node`] reports them so).
+    pub fn axial_top(&self) -> (f64, f64, f64) {
+        (
+            self.feed.wob_n(),
+            self.feed.position_m(),
+            self.feed.speed_m_s(),
+        )
+    }
+
+    /// The static axial compliance from the top to the rock, C_string + 1/k_r (m/N): how far
+    /// the top feeds per newton of WOB (≈ 6.7 µm/N for the paper string).
+    pub fn axial_compliance_m_n(&self) -> f64 {
+        self.feed_params.compliance_m_n
     }
 
     /// Size of this twin in bytes (all state lives inline).

@@ -10,19 +10,20 @@ use super::recover::estimate_finite;
 use super::{NodeState, Probe, Twin};
 
 impl<const N: usize> Twin<N> {
-    /// Stage 7: check the state (recovering a non-finite or diverged one at the step's
-    /// set-points `omega`, `w0`), then build, store and return the estimate. An estimate that
-    /// would carry a non-finite number (derived values such as the contact force or the
-    /// reactions can overflow while the state itself is still finite) recovers too.
+    /// Stage 7: check the state (recovering a non-finite or diverged one at the step's top speed
+    /// `omega` and the feed's WOB, which is where the top stands), then build, store and return
+    /// the estimate. An estimate that would carry a non-finite number (derived values such as
+    /// the contact force or the reactions can overflow while the state itself is still finite)
+    /// recovers too.
     #[inline]
     pub(super) fn output(
         &mut self,
         omega: f64,
-        w0: f64,
         sweeps: u32,
         residual: f64,
         mut health: Health,
     ) -> Estimate {
+        let w0 = self.feed.wob_n();
         if !self.state_sane() {
             self.recover(omega, w0, &mut health);
         }
@@ -93,7 +94,7 @@ impl<const N: usize> Twin<N> {
             bit_twist_rad: self.to.x[b],
             bit_torque_nm: self.work.bit_torque,
             bit_force_n: self.work.bit_force,
-            bit_axial_velocity_m_s: self.ax.v[b],
+            bit_axial_velocity_m_s: self.ax.v[b] + self.feed.speed_m_s(),
             surface_torque_nm: surface_torque,
             hook_load_n: hook,
             max_contact_force_n: fmax,
@@ -117,8 +118,8 @@ impl<const N: usize> Twin<N> {
         let l = &self.la;
         Some(NodeState {
             depth_m: self.model.depth[i],
-            u_m: self.ax.x[i],
-            u_dot_m_s: self.ax.v[i],
+            u_m: self.ax.x[i] + self.feed.position_m(),
+            u_dot_m_s: self.ax.v[i] + self.feed.speed_m_s(),
             lateral_m: [l.x[i][0], l.x[i][1]],
             lateral_dot_m_s: [l.v[i][0], l.v[i][1]],
             bending_rad: [l.x[i][2], l.x[i][3]],

@@ -50,8 +50,8 @@ impl<const N: usize> Twin<N> {
         big <= DIVERGED_ABS.to_bits()
     }
 
-    /// Reset to the defined recovery state (static equilibrium at the step's set-points `omega`,
-    /// `w0`), and flag it in `health`.
+    /// Reset to the defined recovery state (static equilibrium at top speed `omega` and bit
+    /// force `w0`, the feed's WOB: the top stays where it is fed), and flag it in `health`.
     pub(super) fn recover(&mut self, omega: f64, w0: f64, health: &mut Health) {
         health.0 |= Health::STATE_RECOVERED;
         log::warn!(
@@ -131,6 +131,33 @@ mod tests {
         let next = t.step(&input(&t));
         assert!(!next.health.has(Health::STATE_RECOVERED), "{next:?}");
         assert!(estimate_finite(&next));
+    }
+
+    /// A recovery during a WOB change resets to the static state at the feed's WOB, where the
+    /// top stands, not at the raw set-point: the bit force right after it is the feed's WOB
+    /// (not a jump to the set-point), and the feed carries on from there.
+    #[test]
+    fn recovery_keeps_the_feed() {
+        let mut t = paper(|c| c.estimator.enabled = false);
+        let mut i = input(&t);
+        i.wob_setpoint_n = 400e3;
+        for _ in 0..2000 {
+            i.time_s = t.time() + t.dt();
+            t.step(&i);
+        }
+        let (w_feed, pos, _) = t.axial_top();
+        assert!(w_feed > 141e3 && w_feed < 400e3, "{w_feed}");
+        t.to.v[20] = f64::NAN;
+        i.time_s = t.time() + t.dt();
+        let e = t.step(&i);
+        assert!(e.health.has(Health::STATE_RECOVERED));
+        let (w_after, pos_after, _) = t.axial_top();
+        assert!(
+            (e.bit_force_n - w_after).abs() < 1e-6 * w_after,
+            "{} vs {w_after}",
+            e.bit_force_n
+        );
+        assert!(w_after > w_feed && w_after - w_feed < 1e3 && pos_after > pos);
     }
 
     /// A finite state beyond DIVERGED_ABS is reset the same way.

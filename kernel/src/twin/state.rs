@@ -204,8 +204,12 @@ impl<const N: usize> Work<N> {
 pub(crate) struct StepLoads {
     /// Top speed during the step, rad/s.
     pub omega: f64,
-    /// Rock-surface position u_r, m.
+    /// Rock-surface position u_r relative to the top (the frame of the axial DOFs), m.
     pub rock_u: f64,
+    /// Rock-surface velocity in that frame (minus the top's feed speed), m/s.
+    pub rock_v: f64,
+    /// The top's feed speed during the step (absolute axial speed = stored + this), m/s.
+    pub top_v: f64,
     /// W_a sin(nθ_top), N.
     pub harmonic: f64,
     /// W(t) = W0 + harmonic, N.

@@ -39,14 +39,20 @@ impl<const N: usize> Twin<N> {
         self.bit_compliance = -u[N - 1];
     }
 
-    /// Rock-surface position for WOB set-point `w0` (static bit force = w0).
+    /// Rock-surface position for WOB set-point `w0` (static bit force = w0) with the top at 0.
     #[inline]
     pub(super) fn rock_position(&self, w0: f64) -> f64 {
+        self.bit_u_free - w0 * self.top_to_rock_compliance()
+    }
+
+    /// Static axial compliance from the top to the rock, C_string + 1/k_r (m/N): the top feed
+    /// per newton of WOB.
+    pub(super) fn top_to_rock_compliance(&self) -> f64 {
         let k_r = match self.model.bit_axial {
             Axial::RockSpring { stiffness, .. } => stiffness,
             Axial::Force => f64::INFINITY,
         };
-        self.bit_u_free - w0 * (self.bit_compliance + 1.0 / k_r)
+        self.bit_compliance + 1.0 / k_r
     }
 
     /// Set the state to static axial equilibrium at bit force `w0` and, if `omega > 0`, uniform

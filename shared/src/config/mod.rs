@@ -207,6 +207,18 @@ pub struct Operation {
     pub wob_amplitude_kn: f64,
     /// Bit factor n (1 for PDC, 3 for tri-cone).
     pub bit_factor: u32,
+    /// Time constant of the WOB top feed, s: the WOB set-point reaches the string through an
+    /// auto-driller-like feed of the top, two first-order stages of half this each (the first
+    /// rate-bounded), never as a jump (kernel `feed`, PHYSICS-REVIEW §C1). 5 s: two stages of
+    /// 2.5 s attenuate set-point content at the paper string's first axial mode (≈ 0.5 Hz,
+    /// ζ ≈ 0.3 %) 62-fold and put τ well above the axial round trip 2L/c ≈ 2 s; an auto-driller
+    /// answers a WOB step within ≈ 10 s (10–90 % rise 8.4 s).
+    pub wob_feed_time_constant_s: f64,
+    /// Largest rate of change of the feed's WOB, kN/s. 5 kN/s: a 10 kN step (initial rate
+    /// 4 kN/s) passes unbounded, a one-sample 1000 kN spike of 10 ms moves the feed by 50 N; the
+    /// feed speed it allows, 5 kN/s × 6.7 µm/N ≈ 3.4 cm/s (≈ 120 m/h), is above any drilling
+    /// feed rate.
+    pub wob_feed_rate_kn_s: f64,
 }
 
 impl Default for Operation {
@@ -216,6 +228,8 @@ impl Default for Operation {
             wob_kn: 140.0,
             wob_amplitude_kn: 3.6,
             bit_factor: 1,
+            wob_feed_time_constant_s: 5.0,
+            wob_feed_rate_kn_s: 5.0,
         }
     }
 }

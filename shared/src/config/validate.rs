@@ -131,6 +131,21 @@ impl Config {
             self.input.max_wob_kn,
         )?;
         check(k("operation.bit_factor"), o.bit_factor as f64, 1.0, 12.0)?;
+        // Below 1 s (two stages of 0.5 s, |H| ≈ 0.5 each at 0.5 Hz) the set-point would reach the
+        // axial modes nearly unattenuated (PHYSICS-REVIEW §C1); a feed slower than 10 min no
+        // longer follows a driller.
+        check(
+            k("operation.wob_feed_time_constant_s"),
+            o.wob_feed_time_constant_s,
+            1.0,
+            600.0,
+        )?;
+        check(
+            k("operation.wob_feed_rate_kn_s"),
+            o.wob_feed_rate_kn_s,
+            0.01,
+            100.0,
+        )?;
 
         let b = &self.bit_rock;
         check(k("bit_rock.mu_c"), b.mu_c, 0.0, 2.0)?;

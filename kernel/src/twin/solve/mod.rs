@@ -118,6 +118,7 @@ impl<const N: usize> Twin<N> {
             rhs,
             self.ax_hist(b),
             l.rock_u,
+            l.rock_v,
             l.harmonic,
             l.w_applied,
         )
