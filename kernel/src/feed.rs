@@ -88,7 +88,8 @@ impl Feed {
     pub fn step(&mut self, p: &FeedParams, w_set: f64) -> (f64, f64, f64) {
         let d = p.alpha * (w_set - self.w1);
         if d.is_finite() {
-            self.w1 += d.clamp(-p.max_step_n, p.max_step_n);
+            // max/min, not clamp: clamp asserts its bounds, and the kernel must not panic.
+            self.w1 += d.max(-p.max_step_n).min(p.max_step_n);
         }
         self.w2 += p.alpha * (self.w1 - self.w2);
         let position = (self.w2 - self.w_ref) * p.compliance_m_n;
