@@ -14,8 +14,8 @@ mod common;
 
 use drilltwin::host::analysis::BhaSummary;
 use drilltwin::host::config_file::Bha;
+use drilltwin::host::output::Row;
 use drilltwin::host::simulate::run_bha;
-use drilltwin::host::timeseries::Row;
 use drilltwin::kernel::Config;
 use drilltwin::shared::wire::Health;
 use indicatif::ProgressBar;
@@ -57,9 +57,11 @@ fn compare(bha: Bha) {
     let max_rpm = pairs()
         .map(|(a, b)| (a.bit_rpm - b.bit_rpm).abs())
         .fold(0.0, f64::max);
-    let stuck_disagree =
-        pairs().filter(|(a, b)| a.stuck != b.stuck).count() as f64 / fine.len() as f64;
-    let d_wob = rms(pairs().map(|(a, b)| a.wob_kn - b.wob_kn));
+    let stuck_disagree = pairs()
+        .filter(|(a, b)| a.stuck_flag != b.stuck_flag)
+        .count() as f64
+        / fine.len() as f64;
+    let d_wob = rms(pairs().map(|(a, b)| a.bit_force_kn - b.bit_force_kn));
     let d_tsurf = rms(pairs().map(|(a, b)| a.surface_torque_knm - b.surface_torque_knm));
     let tsurf_scale = rms(fine.iter().map(|a| a.surface_torque_knm));
     let d_hook = rms(pairs().map(|(a, b)| a.hookload_kn - b.hookload_kn));
@@ -124,7 +126,7 @@ fn compare(bha: Bha) {
     // Both are solved exactly: no step of either run is flagged unconverged.
     for r in fine.iter().chain(&coarse) {
         assert_eq!(
-            r.flags & Health::NOT_CONVERGED,
+            r.health_bits & Health::NOT_CONVERGED,
             0,
             "unconverged at t = {}",
             r.t_s

@@ -17,34 +17,30 @@ fn small(enabled: bool) -> Config {
     c
 }
 
-/// The physics fields of an estimate as bits (everything but the estimator's own fields and
-/// the torque/hook-load channel-held bits).
+/// The estimator's own fields (docs/estimation.md), which the physics comparison leaves out.
+const ESTIMATOR_FIELDS: [&str; 7] = [
+    "torque_innovation_nm",
+    "torque_innovation_rms_nm",
+    "hook_load_innovation_n",
+    "speed_correction_rad_s",
+    "friction_scale",
+    "wob_offset_n",
+    "estimator",
+];
+
+/// The physics fields of an estimate as bits: every field of `Estimate::FIELD_NAMES` but the
+/// estimator's own, and the health without the torque/hook-load channel-held bits.
 fn physics(e: &Estimate) -> Vec<u64> {
-    [
-        e.time_s,
-        e.surface_speed_rad_s,
-        e.hwdp_top_speed_rad_s,
-        e.bha_top_speed_rad_s,
-        e.bit_speed_rad_s,
-        e.bit_angular_accel_rad_s2,
-        e.bit_twist_rad,
-        e.bit_torque_nm,
-        e.bit_force_n,
-        e.bit_axial_velocity_m_s,
-        e.surface_torque_nm,
-        e.hook_load_n,
-        e.severity,
-        e.residual,
-    ]
-    .iter()
-    .map(|x| x.to_bits())
-    // The HELD_TORQUE / HELD_HOOK_LOAD bits report which channels came in, not the physics.
-    .chain([
-        u64::from(e.health.0 & !(Health::HELD_TORQUE | Health::HELD_HOOK_LOAD)),
-        u64::from(e.stuck),
-        u64::from(e.sweeps),
-    ])
-    .collect()
+    Estimate::FIELD_NAMES
+        .iter()
+        .zip(e.fields())
+        .filter(|(name, _)| !ESTIMATOR_FIELDS.contains(name))
+        .map(|(name, v)| match *name {
+            // HELD_TORQUE / HELD_HOOK_LOAD report which channels came in, not the physics.
+            "health" => u64::from(e.health.0 & !(Health::HELD_TORQUE | Health::HELD_HOOK_LOAD)),
+            _ => v.to_bits(),
+        })
+        .collect()
 }
 
 /// Off, or on without a torque and hook-load channel: the twin is the open-loop twin, bit for

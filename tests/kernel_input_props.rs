@@ -5,8 +5,8 @@
 //!
 //! Properties, on every step:
 //! * no panic, and every `f64` of the estimate is finite;
-//! * the input health bits are exactly those of the acceptance rule, written down here
-//!   independently of the kernel: a channel without its valid bit is `HELD_*`; a present but
+//! * the input health bits are exactly those of the acceptance rule, written down
+//!   independently of the kernel (`tests/common/input_oracle.rs`, shared with the fuzz target): a channel without its valid bit is `HELD_*`; a present but
 //!   non-finite or out-of-range value is `HELD_*` + `INPUT_REJECTED`; likewise the tool state
 //!   (only 0 and 1) and the time (finite and not behind the held time, see
 //!   `TIME_REANCHOR_STEPS`); the held surface speed and input time are the ones the rule says.
@@ -34,6 +34,7 @@
 
 mod common;
 
+use common::input_oracle::InputOracle;
 use common::{OMEGA, big_stack, twin};
 use drilltwin::kernel::twin::TIME_REANCHOR_STEPS;
 use drilltwin::kernel::{Config, Estimate, Health, SurfaceInput, Twin};
@@ -201,100 +202,8 @@ fn good(t: f64) -> SurfaceInput {
     g
 }
 
-const INPUT_FLAGS: u32 = Health::INPUT_REJECTED
-    | Health::HELD_TIME
-    | Health::HELD_SPEED
-    | Health::HELD_WOB
-    | Health::HELD_TORQUE
-    | Health::HELD_HOOK_LOAD
-    | Health::HELD_TOOL;
 /// Bits that must be clear on a normal estimate (CONTACT and BIT_OFF_BOTTOM are states).
-const ABNORMAL: u32 = INPUT_FLAGS | Health::STATE_RECOVERED | Health::NOT_CONVERGED;
-
-/// The acceptance rule (the oracle): held input and the time re-anchoring run.
-struct Oracle {
-    held: SurfaceInput,
-    behind: u32,
-    behind_last: f64,
-    lim: [f64; 4],
-}
-
-impl Oracle {
-    /// The input health bits `input` must raise; updates the held input.
-    fn accept(&mut self, input: &SurfaceInput) -> u32 {
-        let mut h = 0;
-        let lim = self.lim;
-        let held = &mut self.held;
-        let mut chan = |bit: u32, flag: u32, v: f64, lo: f64, hi: f64, slot: &mut f64| {
-            if !input.valid.has(bit) {
-                h |= flag;
-            } else if v.is_finite() && lo <= v && v <= hi {
-                *slot = v;
-            } else {
-                h |= flag | Health::INPUT_REJECTED;
-            }
-        };
-        chan(
-            Channels::SPEED,
-            Health::HELD_SPEED,
-            input.surface_speed_rad_s,
-            0.0,
-            lim[0],
-            &mut held.surface_speed_rad_s,
-        );
-        chan(
-            Channels::WOB,
-            Health::HELD_WOB,
-            input.wob_setpoint_n,
-            0.0,
-            lim[1],
-            &mut held.wob_setpoint_n,
-        );
-        chan(
-            Channels::TORQUE,
-            Health::HELD_TORQUE,
-            input.surface_torque_nm,
-            -lim[2],
-            lim[2],
-            &mut held.surface_torque_nm,
-        );
-        chan(
-            Channels::HOOK_LOAD,
-            Health::HELD_HOOK_LOAD,
-            input.hook_load_n,
-            0.0,
-            lim[3],
-            &mut held.hook_load_n,
-        );
-        if !input.valid.has(Channels::TOOL) {
-            h |= Health::HELD_TOOL;
-        } else if input.tool_on > 1 {
-            h |= Health::HELD_TOOL | Health::INPUT_REJECTED;
-        }
-        let t = input.time_s;
-        if t.is_finite() && t >= held.time_s {
-            held.time_s = t;
-            self.behind = 0;
-        } else if t.is_finite() {
-            self.behind = if self.behind == 0 || t >= self.behind_last {
-                self.behind + 1
-            } else {
-                1
-            };
-            self.behind_last = t;
-            if self.behind >= TIME_REANCHOR_STEPS {
-                held.time_s = t;
-                self.behind = 0;
-            } else {
-                h |= Health::HELD_TIME | Health::INPUT_REJECTED;
-            }
-        } else {
-            self.behind = 0;
-            h |= Health::HELD_TIME | Health::INPUT_REJECTED;
-        }
-        h
-    }
-}
+const ABNORMAL: u32 = Health::INPUT_MASK | Health::STATE_RECOVERED | Health::NOT_CONVERGED;
 
 fn fields(e: &Estimate) -> [f64; drilltwin::shared::wire::ESTIMATE_F64_FIELDS] {
     e.f64_fields()
@@ -315,7 +224,7 @@ fn physics(e: &Estimate) -> Vec<u64> {
         .map(|(_, x)| x.to_bits())
         .collect();
     v.extend([
-        u64::from(e.health.0 & !INPUT_FLAGS),
+        u64::from(e.health.0 & !Health::INPUT_MASK),
         u64::from(e.sweeps),
         u64::from(e.stuck),
     ]);
@@ -332,12 +241,7 @@ fn one_case(
     let mut t = Box::new(template.clone());
     let dt = t.dt();
     let mut clock = WARMUP as f64 * dt;
-    let mut oracle = Oracle {
-        held: good(clock),
-        behind: 0,
-        behind_last: 0.0,
-        lim,
-    };
+    let mut oracle = InputOracle::new(good(clock), lim);
     let nominal = good(0.0);
     let mut steps = 0u64;
     let mut prev_time = clock;
@@ -393,7 +297,7 @@ fn one_case(
                 "step {steps}: non-finite estimate for {input:?}: {e:?}"
             );
             prop_assert_eq!(
-                e.health.0 & INPUT_FLAGS,
+                e.health.0 & Health::INPUT_MASK,
                 want,
                 "step {}: input {:?}, health {:#x}",
                 steps,

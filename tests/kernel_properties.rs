@@ -580,13 +580,7 @@ fn wob_just_above_the_limit_is_rejected_and_held() {
         let mut t = twin::<32>(&cfg);
         run(&mut t, 500, OMEGA, w0, true, 500);
         let mut reference = t.clone();
-        let input_flags = Health::INPUT_REJECTED
-            | Health::HELD_TIME
-            | Health::HELD_SPEED
-            | Health::HELD_WOB
-            | Health::HELD_TORQUE
-            | Health::HELD_HOOK_LOAD
-            | Health::HELD_TOOL;
+        let input_flags = Health::INPUT_MASK;
         // Every channel valid, so that only the WOB can raise an input flag.
         let input = |time: f64, wob_n: f64| {
             let mut i = SurfaceInput::new(time, OMEGA, wob_n, true);

@@ -50,25 +50,7 @@ fn report(case: &str, h: &Proc) -> Acc {
 fn estimates_finite(rec: &Path) -> usize {
     let r = drilltwin_host::replay::read(rec).unwrap();
     for (i, e) in r.estimates.iter().enumerate() {
-        let v = [
-            e.time_s,
-            e.input_time_s,
-            e.surface_speed_rad_s,
-            e.hwdp_top_speed_rad_s,
-            e.bha_top_speed_rad_s,
-            e.bit_speed_rad_s,
-            e.bit_angular_accel_rad_s2,
-            e.bit_twist_rad,
-            e.bit_torque_nm,
-            e.bit_force_n,
-            e.bit_axial_velocity_m_s,
-            e.surface_torque_nm,
-            e.hook_load_n,
-            e.max_contact_force_n,
-            e.max_contact_depth_m,
-            e.severity,
-            e.residual,
-        ];
+        let v = e.f64_fields();
         assert!(v.iter().all(|x| x.is_finite()), "estimate {i}: {e:?}");
     }
     r.estimates.len()

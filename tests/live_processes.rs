@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 use common::{Proc, num_after, samples, small_config, write_csv};
 use drilltwin_host::ingest::csv::{CsvOptions, CsvSurfaceReader};
 use drilltwin_host::kernel_cmd::encode_config;
+use drilltwin_host::output::Row;
 use drilltwin_host::replay;
 use drilltwin_host::runner::Interpolation;
 
@@ -90,9 +91,16 @@ fn hundred_thousand_samples_end_to_end_bit_identical_to_in_process() {
     let d = replay::compare(&r.estimates, &want);
     assert!(d.identical(), "{d:?}");
     assert_eq!(r.estimates.len(), ((n - 1) as f64 * 1.5) as usize);
-    // The estimate CSV has one row per estimate.
-    let rows = std::fs::read_to_string(&out).unwrap().lines().count() - 1;
-    assert_eq!(rows, want.len());
+    // The estimate CSV (`--out`) has one row per estimate, in the columns of `export --csv`
+    // and `timeseries.csv` (the same names for the same data: `t_s` the twin's time,
+    // `input_t_s` the rig time).
+    let mut csv_out = csv::Reader::from_path(&out).unwrap();
+    assert_eq!(csv_out.headers().unwrap(), &Row::COLUMNS[..]);
+    let rows: Vec<Row> = csv_out.deserialize().map(|x| x.unwrap()).collect();
+    assert_eq!(rows.len(), want.len());
+    for (row, e) in rows.iter().zip(&r.estimates) {
+        assert_eq!(*row, Row::from_estimate(e));
+    }
     eprintln!(
         "THROUGHPUT {} samples, {} steps in {wall:?}: {:.0} samples/s",
         n,

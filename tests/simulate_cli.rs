@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::Command;
 
 use drilltwin::host::analysis::{amplitude_spectrum, summarize};
-use drilltwin::host::timeseries::Row;
+use drilltwin::host::output::Row;
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_drilltwin"))
@@ -16,7 +16,9 @@ fn read_rows(path: &Path) -> Vec<Row> {
     r.deserialize().map(|x| x.unwrap()).collect()
 }
 
-const COLUMNS: &str = "t_s,surface_rpm,hwdp_top_rpm,bha_top_rpm,bit_rpm,surface_torque_knm,bit_torque_knm,wob_kn,hookload_kn,bit_axial_velocity_m_s,bit_angular_accel_rad_s2,max_contact_force_kn,stuck,sweeps,residual,flags";
+/// The display columns of `timeseries.csv`: the same names, in the same order, as `drilltwin
+/// export --csv` and `drilltwin host --out` (one table, `drilltwin::host::output::Row`).
+const COLUMNS: &str = "t_s,input_t_s,surface_rpm,hwdp_top_rpm,bha_top_rpm,bit_rpm,bit_angular_accel_rad_s2,bit_twist_rad,bit_torque_knm,bit_force_kn,bit_axial_velocity_m_s,surface_torque_knm,hookload_kn,max_contact_force_kn,max_contact_depth_m,severity_ratio,residual_ratio,health_bits,sweeps_count,stuck_flag,torque_innovation_knm,torque_innovation_rms_knm,hookload_innovation_kn,speed_correction_rpm,friction_scale_ratio,wob_offset_kn,estimator_bits";
 
 /// Amplitude of the spectrum of `x` at `f_hz` relative to the median amplitude in [lo, hi] Hz.
 fn line_strength(x: &[f64], fs: f64, f_hz: f64, lo: f64, hi: f64) -> f64 {
@@ -63,11 +65,8 @@ fn paper_case_both_bhas() {
 
     for b in ["conventional", "composite"] {
         let header = std::fs::read_to_string(out.path().join(b).join("timeseries.csv")).unwrap();
-        assert!(
-            header.lines().next().unwrap().starts_with(COLUMNS),
-            "{}",
-            header.lines().next().unwrap()
-        );
+        assert_eq!(header.lines().next().unwrap(), COLUMNS);
+        assert_eq!(COLUMNS, Row::COLUMNS.join(","));
     }
     for f in [
         "fig07_bit_axial_force.png",
@@ -126,7 +125,7 @@ fn paper_case_both_bhas() {
         "no sticking: {}",
         sc.stick_time_fraction
     );
-    for r in conv.iter().filter(|r| r.stuck == 1) {
+    for r in conv.iter().filter(|r| r.stuck_flag == 1) {
         assert!(
             r.bit_rpm.abs() < 0.01,
             "stuck but turning at {} rpm (t = {})",
@@ -146,7 +145,7 @@ fn paper_case_both_bhas() {
 
     // Composite: the tool's 10 Hz (and harmonics) in bit force and bit speed.
     let after: Vec<&Row> = comp.iter().filter(|r| r.t_s >= 5.0).collect();
-    let wob: Vec<f64> = after.iter().map(|r| r.wob_kn).collect();
+    let wob: Vec<f64> = after.iter().map(|r| r.bit_force_kn).collect();
     let rpm: Vec<f64> = after.iter().map(|r| r.bit_rpm).collect();
     let wob_line = line_strength(&wob, fs, 10.0, 5.0, 50.0);
     let rpm_line = line_strength(&rpm, fs, 10.0, 5.0, 50.0);
@@ -323,4 +322,57 @@ fn error_paths_name_the_problem() {
     let (code, err) = run(&["simulate", "--quiet", "--dt=-1"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("sim.dt_s"), "{err}");
+}
+
+/// A configuration whose `sim.elements` is no compiled size is refused the same way by every
+/// command (exit 2, the one message naming the key, the value and the compiled sizes).
+#[test]
+fn an_element_count_that_is_not_compiled_is_one_error_everywhere() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), "e100.toml", "[sim]\nelements = 100\n");
+    let cfg = cfg.to_str().unwrap();
+    for args in [
+        vec!["simulate", "--quiet", "--no-plots", "--config", cfg],
+        vec!["synth", "--config", cfg, "--duration", "0.1"],
+        vec!["kernel", "--config", cfg],
+    ] {
+        let o = bin().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("e100.toml")
+                && err.contains(
+                    "sim.elements = 100 is not a compiled size (compiled: [32, 64, 128, 256])"
+                ),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+/// `bench step --cpu N` with a CPU number past what a `cpu_set_t` can name is an error naming
+/// the option and the value (exit 1), not an index past the set (an abort).
+#[test]
+fn bench_cpu_out_of_range_is_an_error() {
+    let o = bin()
+        .args([
+            "bench",
+            "step",
+            "--cpu",
+            "5000",
+            "--elements",
+            "32",
+            "--steps",
+            "10",
+            "--warmup",
+            "0",
+            "--no-contact",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{:?}: {err}", o.status);
+    assert!(
+        err.contains("--cpu 5000") && err.contains("beyond the largest CPU number"),
+        "{err}"
+    );
 }

@@ -3,7 +3,8 @@
 //! mixed with plausible input) → `Twin::<32>::step`.
 //!
 //! Asserted on every step: every `f64` of the estimate is finite; the input health bits are
-//! exactly those of the acceptance rule (written down independently in `drilltwin_fuzz`); the
+//! exactly those of the acceptance rule (written down independently, the oracle shared with the
+//! property test: `tests/common/input_oracle.rs`); the
 //! held surface speed and input time are the ones the rule says. After the stream, plausible
 //! input with a monotone clock clears every input flag within `TIME_REANCHOR_STEPS + 1` steps.
 //!
@@ -13,8 +14,8 @@
 use std::sync::OnceLock;
 
 use drilltwin_fuzz::{
-    Bytes, INPUT_FLAGS, channel_value, count_non_finite, count_steps, estimate_fields,
-    expected_input_flags, input_time, print_counts_at_exit,
+    Bytes, InputOracle, channel_value, count_non_finite, count_steps, estimate_fields, input_time,
+    print_counts_at_exit,
 };
 use drilltwin_kernel::twin::TIME_REANCHOR_STEPS;
 use drilltwin_kernel::{Config, Health, SurfaceInput, Twin};
@@ -73,38 +74,6 @@ fn variants() -> &'static [Variant] {
     })
 }
 
-/// The acceptance rule for the input time (see `TIME_REANCHOR_STEPS`).
-struct TimeOracle {
-    behind: u32,
-    last: f64,
-}
-
-impl TimeOracle {
-    /// Returns (accepted, new held time).
-    fn check(&mut self, t: f64, held: f64) -> (bool, f64) {
-        if t.is_finite() && t >= held {
-            self.behind = 0;
-            (true, t)
-        } else if t.is_finite() {
-            self.behind = if self.behind == 0 || t >= self.last {
-                self.behind + 1
-            } else {
-                1
-            };
-            self.last = t;
-            if self.behind >= TIME_REANCHOR_STEPS {
-                self.behind = 0;
-                (true, t)
-            } else {
-                (false, held)
-            }
-        } else {
-            self.behind = 0;
-            (false, held)
-        }
-    }
-}
-
 thread_local! {
     static TWIN: std::cell::RefCell<Option<Box<Twin<N>>>> = const { std::cell::RefCell::new(None) };
 }
@@ -135,10 +104,7 @@ fuzz_target!(|data: &[u8]| {
         // The held input at construction: speed 0 (rest) or the operating speed (steady).
         let mut held = SurfaceInput::new(0.0, twin.estimate().surface_speed_rad_s, 0.0, false);
         held.valid = Channels::all();
-        let mut time = TimeOracle {
-            behind: 0,
-            last: 0.0,
-        };
+        let mut oracle = InputOracle::new(held, lim);
         let mut clock = 0.0f64;
         let mut steps = 0u64;
         while !b.is_empty() && steps < MAX_STEPS {
@@ -161,18 +127,13 @@ fuzz_target!(|data: &[u8]| {
             };
             let repeat = 1 + u64::from(b.u8() % 64);
             for _ in 0..repeat.min(MAX_STEPS - steps) {
-                let (mut want, mut g) = expected_input_flags(&input, &held, &lim);
-                let (ok, th) = time.check(input.time_s, held.time_s);
-                if !ok {
-                    want |= Health::HELD_TIME | Health::INPUT_REJECTED;
-                }
-                g.time_s = th;
-                held = g;
+                let want = oracle.accept(&input);
+                let held = oracle.held;
                 let e = twin.step(&input);
                 steps += 1;
                 check(&e, steps);
                 assert_eq!(
-                    e.health.0 & INPUT_FLAGS,
+                    e.health.0 & Health::INPUT_MASK,
                     want,
                     "step {steps}: input {input:?} health {:#x}",
                     e.health.0
@@ -201,7 +162,7 @@ fuzz_target!(|data: &[u8]| {
             let e = twin.step(&good);
             steps += 1;
             check(&e, steps);
-            if e.health.0 & INPUT_FLAGS == 0 {
+            if e.health.0 & Health::INPUT_MASK == 0 {
                 clean_at.get_or_insert(k);
             } else {
                 assert!(clean_at.is_none(), "input flags came back on good input");

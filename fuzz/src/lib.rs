@@ -1,12 +1,13 @@
 //! Helpers shared by the fuzz targets: a heap-tracking global allocator (so a target can assert
 //! that an input never makes the code under test allocate more than a stated bound), a byte
-//! cursor, the decoder of fuzz bytes into `SurfaceInput` streams, the input-acceptance oracle,
-//! and the step counter printed at exit.
+//! cursor, the decoder of fuzz bytes into `SurfaceInput` streams, the input-acceptance oracle
+//! (the property test's, `tests/common/input_oracle.rs`, included by path) and the step counter
+//! printed at exit.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
-use drilltwin_shared::wire::{Channels, Estimate, Health, SurfaceInput};
+use drilltwin_shared::wire::Estimate;
 
 /// `System` plus live/peak byte accounting and the largest single request.
 pub struct TrackingAlloc;
@@ -182,77 +183,10 @@ pub fn input_time(b: &mut Bytes<'_>, clock: &mut f64, dt: f64) -> f64 {
     }
 }
 
-/// Plausible-input limits in SI: speed, WOB, torque, hook load (as in the kernel's model).
-pub type Limits = [f64; 4];
-
-/// The acceptance rule of `Twin::step` written down independently: which health bits an input
-/// must raise given the held (last good) input, and the new held input.
-pub fn expected_input_flags(
-    input: &SurfaceInput,
-    held: &SurfaceInput,
-    lim: &Limits,
-) -> (u32, SurfaceInput) {
-    let mut h = 0;
-    let mut g = *held;
-    let mut chan = |bit: u32, flag: u32, v: f64, lo: f64, hi: f64, slot: &mut f64| {
-        if !input.valid.has(bit) {
-            h |= flag;
-        } else if v.is_finite() && v >= lo && v <= hi {
-            *slot = v;
-        } else {
-            h |= flag | Health::INPUT_REJECTED;
-        }
-    };
-    chan(
-        Channels::SPEED,
-        Health::HELD_SPEED,
-        input.surface_speed_rad_s,
-        0.0,
-        lim[0],
-        &mut g.surface_speed_rad_s,
-    );
-    chan(
-        Channels::WOB,
-        Health::HELD_WOB,
-        input.wob_setpoint_n,
-        0.0,
-        lim[1],
-        &mut g.wob_setpoint_n,
-    );
-    chan(
-        Channels::TORQUE,
-        Health::HELD_TORQUE,
-        input.surface_torque_nm,
-        -lim[2],
-        lim[2],
-        &mut g.surface_torque_nm,
-    );
-    chan(
-        Channels::HOOK_LOAD,
-        Health::HELD_HOOK_LOAD,
-        input.hook_load_n,
-        0.0,
-        lim[3],
-        &mut g.hook_load_n,
-    );
-    if !input.valid.has(Channels::TOOL) {
-        h |= Health::HELD_TOOL;
-    } else if input.tool_on <= 1 {
-        g.tool_on = input.tool_on;
-    } else {
-        h |= Health::HELD_TOOL | Health::INPUT_REJECTED;
-    }
-    (h, g)
-}
-
-/// The input-related health bits.
-pub const INPUT_FLAGS: u32 = Health::INPUT_REJECTED
-    | Health::HELD_TIME
-    | Health::HELD_SPEED
-    | Health::HELD_WOB
-    | Health::HELD_TORQUE
-    | Health::HELD_HOOK_LOAD
-    | Health::HELD_TOOL;
+// The input-acceptance oracle, shared with the property test (`tests/common/input_oracle.rs`).
+#[path = "../../tests/common/input_oracle.rs"]
+mod input_oracle;
+pub use input_oracle::{InputOracle, Limits};
 
 /// Every `f64` field of an estimate ([`Estimate::f64_fields`]).
 pub fn estimate_fields(e: &Estimate) -> [f64; drilltwin_shared::wire::ESTIMATE_F64_FIELDS] {

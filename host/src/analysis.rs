@@ -12,7 +12,7 @@ use drilltwin_shared::Health;
 use rustfft::{FftPlanner, num_complex::Complex};
 use serde::Serialize;
 
-use crate::timeseries::Row;
+use crate::output::Row;
 
 /// A single-sided spectrum: `amplitude[i]` belongs to `freq_hz[i]`, frequencies uniformly spaced
 /// from 0 Hz to the Nyquist frequency. What `amplitude` means (amplitude or power density) is
@@ -351,13 +351,13 @@ pub fn summarize(rows: &[Row], settle_s: f64) -> BhaSummary {
 
     let (_, _, surface_rpm_mean) = stats(w.iter().map(|r| r.surface_rpm));
     let (bit_rpm_min, bit_rpm_max, bit_rpm_mean) = stats(w.iter().map(|r| r.bit_rpm));
-    let (wob_min_kn, wob_max_kn, wob_mean_kn) = stats(w.iter().map(|r| r.wob_kn));
+    let (wob_min_kn, wob_max_kn, wob_mean_kn) = stats(w.iter().map(|r| r.bit_force_kn));
     let (surface_torque_min_knm, surface_torque_max_knm, _) =
         stats(w.iter().map(|r| r.surface_torque_knm));
     let (bit_torque_min_knm, bit_torque_max_knm, _) = stats(w.iter().map(|r| r.bit_torque_knm));
     let (hookload_min_kn, hookload_max_kn, _) = stats(w.iter().map(|r| r.hookload_kn));
 
-    let stuck_count = w.iter().filter(|r| r.stuck == 1).count();
+    let stuck_count = w.iter().filter(|r| r.stuck_flag == 1).count();
     let stick_time_fraction = if w.is_empty() {
         f64::NAN
     } else {
@@ -368,7 +368,7 @@ pub fn summarize(rows: &[Row], settle_s: f64) -> BhaSummary {
         let threshold = 0.1 * surface_rpm_mean.abs();
         rows.iter()
             .position(|r| r.bit_rpm > threshold)
-            .and_then(|start| rows[start..].iter().find(|r| r.stuck == 1))
+            .and_then(|start| rows[start..].iter().find(|r| r.stuck_flag == 1))
             .map(|r| r.t_s)
     } else {
         None
@@ -376,7 +376,7 @@ pub fn summarize(rows: &[Row], settle_s: f64) -> BhaSummary {
 
     let stick_slip_severity = (bit_rpm_max - bit_rpm_min) / (2.0 * bit_rpm_mean);
 
-    let wob: Vec<f64> = w.iter().map(|r| r.wob_kn).collect();
+    let wob: Vec<f64> = w.iter().map(|r| r.bit_force_kn).collect();
     let bit_rpm: Vec<f64> = w.iter().map(|r| r.bit_rpm).collect();
     let (_, wob_spectrum_peaks_kn) = peaks_of(&wob, fs, 5);
     let (rpm_spec, bit_rpm_spectrum_peaks_rpm) = peaks_of(&bit_rpm, fs, 5);
@@ -418,11 +418,11 @@ pub fn summarize(rows: &[Row], settle_s: f64) -> BhaSummary {
         wob_spectrum_peaks_kn,
         bit_rpm_spectrum_peaks_rpm,
         stick_slip_period_s,
-        max_sweeps: w.iter().map(|r| r.sweeps).max().unwrap_or(0),
-        median_sweeps: median(w.iter().map(|r| r.sweeps).collect()),
+        max_sweeps: w.iter().map(|r| r.sweeps_count).max().unwrap_or(0),
+        median_sweeps: median(w.iter().map(|r| r.sweeps_count).collect()),
         unconverged_steps: w
             .iter()
-            .filter(|r| r.flags & Health::NOT_CONVERGED != 0)
+            .filter(|r| r.health_bits & Health::NOT_CONVERGED != 0)
             .count(),
     }
 }
@@ -557,13 +557,13 @@ mod tests {
                     t_s: t,
                     surface_rpm: 120.0,
                     bit_rpm: bit,
-                    stuck: u8::from(bit == 0.0),
-                    wob_kn: 143.0 + 3.0 * (2.0 * PI * 10.0 * t).sin(),
+                    stuck_flag: u8::from(bit == 0.0),
+                    bit_force_kn: 143.0 + 3.0 * (2.0 * PI * 10.0 * t).sin(),
                     bit_torque_knm: 10.0 + 5.0 * (2.0 * PI * 0.1 * t).cos(),
                     surface_torque_knm: 18.0,
                     hookload_kn: 1000.0,
-                    sweeps: if i % 4 == 0 { 7 } else { 3 },
-                    flags: if i % 1000 == 0 {
+                    sweeps_count: if i % 4 == 0 { 7 } else { 3 },
+                    health_bits: if i % 1000 == 0 {
                         Health::NOT_CONVERGED | Health::CONTACT
                     } else {
                         Health::CONTACT
@@ -618,7 +618,7 @@ mod tests {
         // A spin-up from rest with the bit flagged stuck must not count as the first stick.
         for r in rows.iter_mut().take(100) {
             r.bit_rpm = 0.0;
-            r.stuck = 1;
+            r.stuck_flag = 1;
         }
         let s = summarize(&rows, 0.0);
         let t_first = (PI + 0.8f64.asin()) / (2.0 * PI * 0.1);

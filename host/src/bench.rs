@@ -414,16 +414,6 @@ fn solver_name(s: Solver) -> &'static str {
     }
 }
 
-/// The 1-minute load average (Linux), if readable.
-pub fn load_average() -> Option<f64> {
-    std::fs::read_to_string("/proc/loadavg")
-        .ok()?
-        .split_whitespace()
-        .next()?
-        .parse()
-        .ok()
-}
-
 fn fmt_ns(ns: f64) -> String {
     if ns >= 1e6 {
         format!("{:.2} ms", ns / 1e6)
@@ -781,24 +771,6 @@ fn log2_histogram(ns: &[u32]) -> Vec<Bucket> {
         .collect()
 }
 
-fn pin_to_cpu(cpu: usize) -> anyhow::Result<()> {
-    // SAFETY: `cpu_set_t` is plain data; CPU_ZERO/CPU_SET only write inside it, and
-    // sched_setaffinity reads `size_of::<cpu_set_t>()` bytes from it.
-    let rc = unsafe {
-        let mut set: libc::cpu_set_t = std::mem::zeroed();
-        libc::CPU_ZERO(&mut set);
-        libc::CPU_SET(cpu, &mut set);
-        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
-    };
-    if rc != 0 {
-        anyhow::bail!(
-            "sched_setaffinity(cpu {cpu}): {}",
-            std::io::Error::last_os_error()
-        );
-    }
-    Ok(())
-}
-
 /// Build the benchmark's configuration from the arguments.
 fn bench_config(args: &BenchStepArgs) -> anyhow::Result<(Config, String)> {
     let (mut cfg, origin) = config_file::load(args.config.as_deref())?;
@@ -814,13 +786,8 @@ fn bench_config(args: &BenchStepArgs) -> anyhow::Result<(Config, String)> {
         origin: format!("{origin} + command line"),
         error,
     })?;
-    if !drilltwin_shared::config::COMPILED_ELEMENTS.contains(&cfg.sim.elements) {
-        anyhow::bail!(
-            "--elements {}: compiled sizes are {:?}",
-            cfg.sim.elements,
-            drilltwin_shared::config::COMPILED_ELEMENTS
-        );
-    }
+    crate::twin_any::check_compiled(cfg.sim.elements)
+        .map_err(|e| anyhow::anyhow!("--elements: {e}"))?;
     if !(args.eccentricity_mm.is_finite() && args.eccentricity_mm >= 0.0) {
         anyhow::bail!("--eccentricity-mm must be finite and >= 0");
     }
@@ -841,9 +808,9 @@ pub fn run_step_bench(args: &BenchStepArgs) -> anyhow::Result<StepBenchReport> {
         .stack_size(TWIN_STACK_BYTES)
         .spawn(move || -> anyhow::Result<StepBenchReport> {
             if let Some(c) = args.cpu {
-                pin_to_cpu(c)?;
+                crate::sys::pin_to_cpu(c).map_err(|e| anyhow::anyhow!("--cpu {c}: {e}"))?;
             }
-            let load_before = load_average();
+            let load_before = crate::sys::load_average();
             let counting = counting_allocator_installed();
             let mut ns = vec![0u32; steps];
             let primary = cfg.sim.solver;
@@ -905,7 +872,7 @@ pub fn run_step_bench(args: &BenchStepArgs) -> anyhow::Result<StepBenchReport> {
                 warmup_s: args.warmup,
                 cpu: args.cpu,
                 load_before,
-                load_after: load_average(),
+                load_after: crate::sys::load_average(),
                 cases,
                 ratios,
                 platform,
@@ -978,7 +945,7 @@ impl fmt::Display for IpcBenchReport {
 
 /// Measure the IPC round trip for busy-poll and spin-then-block.
 pub fn run_ipc_bench(args: &BenchIpcArgs) -> anyhow::Result<IpcBenchReport> {
-    let load_before = load_average();
+    let load_before = crate::sys::load_average();
     let short = (args.samples / 10).max(100);
     let mut strategies = Vec::new();
     for (name, w, spin) in [
@@ -1017,7 +984,7 @@ pub fn run_ipc_bench(args: &BenchIpcArgs) -> anyhow::Result<IpcBenchReport> {
     Ok(IpcBenchReport {
         strategies,
         load_before,
-        load_after: load_average(),
+        load_after: crate::sys::load_average(),
     })
 }
 

@@ -23,7 +23,6 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::time::Duration;
 
 use anyhow::Context;
-use drilltwin_shared::Config;
 use drilltwin_shared::config::fnv1a64;
 
 use crate::config_file::{self, Bha, ConfigFileError};
@@ -363,16 +362,6 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Measure host → kernel → host round-trip latency over iceoryx2 (kernel loop on a thread).
-    #[command(hide = true)]
-    Latency {
-        /// Round trips.
-        #[arg(long, default_value_t = 100_000)]
-        n: usize,
-        /// Wait strategy.
-        #[arg(long, value_enum, default_value = "spin")]
-        wait: WaitChoice,
-    },
 }
 
 /// Run the command line; returns the process exit code.
@@ -427,21 +416,12 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 origin: format!("{origin} + command line"),
                 error,
             })?;
-            if !drilltwin_shared::config::COMPILED_ELEMENTS.contains(&cfg.sim.elements) {
-                return Err(ConfigFileError::Invalid {
-                    origin: origin.clone(),
-                    error: drilltwin_shared::ConfigError::OutOfRange {
-                        key: drilltwin_shared::config::Key {
-                            path: "sim.elements (compiled sizes: 32, 64, 128, 256)",
-                            section: None,
-                        },
-                        value: cfg.sim.elements as f64,
-                        min: 32.0,
-                        max: 256.0,
-                    },
+            crate::twin_any::check_compiled(cfg.sim.elements).map_err(|error| {
+                ConfigFileError::NotCompiled {
+                    origin: format!("{origin} + command line"),
+                    error,
                 }
-                .into());
-            }
+            })?;
             let bhas = match bha {
                 BhaChoice::Conventional => vec![Bha::Conventional],
                 BhaChoice::Composite => vec![Bha::Composite],
@@ -486,7 +466,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             perturb,
             wait,
         } => {
-            let (cfg, _) = load_compiled(config.as_deref())?;
+            let (cfg, _) = config_file::load_compiled(config.as_deref())?;
             let stop = kernel_cmd::stop_flag()?;
             run_cmd::run(
                 &RunCmd {
@@ -516,7 +496,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         } => {
             let locked = match config {
                 Some(p) => {
-                    let (cfg, _) = load_compiled(Some(&p))?;
+                    let (cfg, _) = config_file::load_compiled(Some(&p))?;
                     let blob = kernel_cmd::encode_config(&cfg)?;
                     Some((cfg, fnv1a64(&blob)))
                 }
@@ -531,7 +511,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 wait: wait.strategy(),
                 interpolation: interp.into(),
                 publish_every,
-                max_gap_s: replay::MAX_GAP_S,
+                max_gap_s: crate::runner::DEFAULT_MAX_GAP_S,
             };
             eprintln!(
                 "kernel: instance {:?}, pid {}",
@@ -557,7 +537,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             flow,
             inject_faults,
         } => {
-            let (cfg, _) = load_compiled(config.as_deref())?;
+            let (cfg, _) = config_file::load_compiled(config.as_deref())?;
             let stop = kernel_cmd::stop_flag()?;
             anyhow::ensure!(
                 wits_keepalive.is_finite() && wits_keepalive >= 0.0,
@@ -614,7 +594,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             perturb,
             hidden,
         } => {
-            let (cfg, _) = load_compiled(config.as_deref())?;
+            let (cfg, _) = config_file::load_compiled(config.as_deref())?;
             let hidden = hidden.then(|| synth::Hidden::draw(seed));
             if let Some(h) = &hidden {
                 eprintln!("synth: hidden truth parameters {h:?}");
@@ -672,7 +652,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             json,
             dump,
         } => {
-            let (cfg, _) = load_compiled(config.as_deref())?;
+            let (cfg, _) = config_file::load_compiled(config.as_deref())?;
             let o = crate::evaluate::EvalOptions {
                 cases,
                 mismatch: !no_mismatch,
@@ -732,33 +712,5 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             );
             Ok(())
         }
-        Command::Latency { n, wait } => {
-            let s = crate::live::measure_round_trip(n, wait.strategy())?;
-            println!(
-                "round trip host -> kernel -> host ({:?}), n = {}: p50 {:.2} us, p99 {:.2} us, p99.9 {:.2} us, max {:.2} us",
-                wait.strategy(),
-                s.n,
-                s.p50 as f64 / 1e3,
-                s.p99 as f64 / 1e3,
-                s.p999 as f64 / 1e3,
-                s.max as f64 / 1e3
-            );
-            Ok(())
-        }
     }
-}
-
-/// Load a configuration (or the embedded default) and check its element count is compiled.
-fn load_compiled(path: Option<&std::path::Path>) -> Result<(Config, String), ConfigFileError> {
-    let (cfg, origin) = config_file::load(path)?;
-    if !drilltwin_shared::config::COMPILED_ELEMENTS.contains(&cfg.sim.elements) {
-        return Err(ConfigFileError::Invalid {
-            origin,
-            error: drilltwin_shared::ConfigError::ElementsMismatch {
-                configured: cfg.sim.elements,
-                compiled: 0,
-            },
-        });
-    }
-    Ok((cfg, origin))
 }

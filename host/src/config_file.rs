@@ -38,6 +38,14 @@ pub enum ConfigFileError {
         /// What is wrong.
         error: ConfigError,
     },
+    /// `sim.elements` is not a size this build was compiled for.
+    #[error("{origin}: {error}")]
+    NotCompiled {
+        /// File name or "embedded default".
+        origin: String,
+        /// The element count.
+        error: crate::twin_any::NotCompiled,
+    },
     /// The requested BHA cannot be built from this string.
     #[error("{origin}: {message}")]
     Bha {
@@ -77,6 +85,19 @@ pub fn load(path: Option<&Path>) -> Result<(Config, String), ConfigFileError> {
             Ok((parse(&text, &origin)?, origin))
         }
     }
+}
+
+/// [`load`], and check that `sim.elements` is a compiled size
+/// ([`crate::twin_any::check_compiled`]): what every command that builds a twin loads.
+pub fn load_compiled(path: Option<&Path>) -> Result<(Config, String), ConfigFileError> {
+    let (cfg, origin) = load(path)?;
+    crate::twin_any::check_compiled(cfg.sim.elements).map_err(|error| {
+        ConfigFileError::NotCompiled {
+            origin: origin.clone(),
+            error,
+        }
+    })?;
+    Ok((cfg, origin))
 }
 
 /// Which BHA to simulate.

@@ -25,7 +25,7 @@ use drilltwin_shared::{Config, Estimate, SurfaceInput, SurfaceSample};
 use serde::Serialize;
 
 use crate::config_file::{Bha, bha_variant};
-use crate::runner::{Interpolation, Resampler};
+use crate::runner::{DEFAULT_MAX_GAP_S, Interpolation, Resampler};
 use crate::synth::{Hidden, SynthOptions, SynthStream, Truth};
 use crate::twin_any::{AnyTwin, TWIN_STACK_BYTES};
 
@@ -214,7 +214,7 @@ fn run_twin(
     let mut twin = AnyTwin::new(cfg).map_err(|e| anyhow::anyhow!("twin: {e}"))?;
     let dt = twin.dt();
     let every = ((1.0 / (TRUTH_HZ * dt)).round() as u64).max(1);
-    let mut r = Resampler::new(dt, Interpolation::Linear, 60.0);
+    let mut r = Resampler::new(dt, Interpolation::Linear, DEFAULT_MAX_GAP_S);
     let mut buf: Vec<SurfaceInput> = Vec::new();
     let mut out = Vec::with_capacity(n_truth);
     out.push(twin.estimate());

@@ -18,6 +18,7 @@ use std::time::{Duration, Instant};
 use drilltwin_shared::SurfaceSample;
 
 use crate::live::{Pull, SampleSource};
+use crate::rng::SplitMix64;
 use crate::sources::{CountedSource, SourceStats};
 
 /// Fault rates (probabilities per sample, `0 ..= 1`) and parameters.
@@ -151,7 +152,7 @@ impl FaultStats {
 pub struct FaultySource<S> {
     inner: S,
     spec: FaultSpec,
-    rng: u64,
+    rng: SplitMix64,
     /// Ready to hand on.
     out: VecDeque<SurfaceSample>,
     /// Held back: (samples still to pass before release, sample).
@@ -167,8 +168,7 @@ impl<S: CountedSource> FaultySource<S> {
         Self {
             inner,
             spec,
-            // splitmix64 state; never 0 after the first step.
-            rng: spec.seed ^ 0x9E37_79B9_7F4A_7C15,
+            rng: SplitMix64::new(spec.seed),
             out: VecDeque::new(),
             held: Vec::new(),
             stall_until: None,
@@ -183,17 +183,12 @@ impl<S: CountedSource> FaultySource<S> {
     }
 
     fn next_u64(&mut self) -> u64 {
-        self.rng = self.rng.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.rng;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.rng.next_u64()
     }
 
     /// True with probability `p`.
     fn hit(&mut self, p: f64) -> bool {
-        let u = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        u < p
+        self.rng.uniform() < p
     }
 
     fn corrupt_value(&mut self, s: &mut SurfaceSample) {

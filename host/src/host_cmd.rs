@@ -3,8 +3,9 @@
 //!
 //! Outputs:
 //! * `--out FILE.csv`: one row per estimate in display units (rpm, kN, kN·m), the
-//!   [`crate::timeseries::Row`] columns of `simulate`'s `timeseries.csv`, with `t_s` in rig
-//!   time (the time stamp of the step's input);
+//!   [`crate::output::Row`] columns of `simulate`'s `timeseries.csv` and `export --csv`
+//!   (`t_s` the twin's time from 0 at the first sample, `input_t_s` the rig time of the step's
+//!   input);
 //! * `--record FILE.rec`: a [`crate::record`] recording — header with the configuration blob,
 //!   every sample as sent (`Input`, with the host's seq), every estimate, and events
 //!   ([`EV_KERNEL_LOST`], [`EV_RECONNECTED`], [`EV_ESTIMATE_GAP`]); `drilltwin replay` re-runs it;
@@ -15,7 +16,7 @@
 
 use std::cell::RefCell;
 use std::fs::File;
-use std::io::{BufWriter, IsTerminal};
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::rc::Rc;
 use std::sync::atomic::AtomicBool;
@@ -31,10 +32,11 @@ use crate::kernel_cmd::encode_config;
 use crate::live::{
     HostEvent, HostHandler, HostOptions, HostReport, Pull, RunnerInfo, SampleSource,
 };
+use crate::output::Row;
+use crate::output::csv::EstimateCsv;
 use crate::record::{Header, Record, Recorder, RunnerOptions};
 use crate::runner::Interpolation;
 use crate::sources::{CountedSource, SourceStats};
-use crate::timeseries::Row;
 use drilltwin_shared::wire::interp_code;
 
 /// Recorded event: the kernel was lost (`t_s` = host wall time since start).
@@ -227,7 +229,7 @@ impl SampleSource for RecSource<'_> {
 }
 
 struct Out<'a> {
-    csv: Option<::csv::Writer<BufWriter<File>>>,
+    csv: Option<EstimateCsv<File>>,
     csv_error: Option<String>,
     rec: Shared<Rec>,
     extra: &'a mut dyn FnMut(&EstimateMsg),
@@ -288,15 +290,12 @@ impl Out<'_> {
 impl HostHandler for Out<'_> {
     fn on_estimate(&mut self, e: &EstimateMsg) {
         self.last_health |= e.estimate.health.0;
-        if let Some(w) = self.csv.as_mut() {
-            let mut row = Row::from_estimate(&e.estimate);
-            // Rig time (the twin's own clock starts at 0 at the first sample).
-            row.t_s = e.estimate.input_time_s;
-            if let Err(err) = w.serialize(row) {
-                eprintln!("estimate CSV stopped: {err}");
-                self.csv_error = Some(err.to_string());
-                self.csv = None;
-            }
+        if let Some(w) = self.csv.as_mut()
+            && let Err(err) = w.write(&Row::from_estimate(&e.estimate))
+        {
+            eprintln!("estimate CSV stopped: {err}");
+            self.csv_error = Some(err.to_string());
+            self.csv = None;
         }
         self.rec.borrow_mut().put(&Record::Estimate(e.estimate));
         (self.extra)(e);
@@ -401,9 +400,12 @@ pub fn run(
         error: None,
     }));
     let csv = match &cmd.out_csv {
-        Some(p) => Some(::csv::Writer::from_writer(BufWriter::new(
-            File::create(p).with_context(|| format!("cannot create {}", p.display()))?,
-        ))),
+        Some(p) => Some(
+            EstimateCsv::new(
+                File::create(p).with_context(|| format!("cannot create {}", p.display()))?,
+            )
+            .with_context(|| format!("cannot write {}", p.display()))?,
+        ),
         None => None,
     };
     let mut out = Out {

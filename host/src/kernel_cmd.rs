@@ -14,7 +14,7 @@
 use std::sync::atomic::AtomicBool;
 
 use anyhow::Context;
-use drilltwin_shared::config::{COMPILED_ELEMENTS, fnv1a64};
+use drilltwin_shared::config::fnv1a64;
 use drilltwin_shared::{Config, Estimate, SurfaceInput};
 
 use crate::ipc::{self, IpcOptions, WaitStrategy};
@@ -32,12 +32,6 @@ impl TwinStepper {
     /// Build the twin for `cfg` (validated first). Call on a big-stack thread.
     pub fn new(cfg: &Config) -> Result<Self, String> {
         cfg.validate().map_err(|e| e.to_string())?;
-        if !COMPILED_ELEMENTS.contains(&cfg.sim.elements) {
-            return Err(format!(
-                "sim.elements = {} is not a compiled size ({COMPILED_ELEMENTS:?})",
-                cfg.sim.elements
-            ));
-        }
         let twin = AnyTwin::new(cfg).map_err(|e| e.to_string())?;
         let every = publish_every(cfg);
         Ok(Self { twin, every })
@@ -156,23 +150,16 @@ pub fn run(cmd: &KernelCmd, stop: &'static AtomicBool) -> anyhow::Result<KernelR
 /// Apply `--cpu` / `--fifo` to the calling thread and print what is in effect (checked with
 /// `sched_getaffinity` / `sched_getscheduler`) or the warning; the kernel continues either way.
 pub fn realtime_at_start(cpu: Option<usize>, fifo: Option<i32>) -> Vec<String> {
-    let warnings = crate::runner::apply_realtime(cpu, fifo);
+    let warnings = crate::sys::apply_realtime(cpu, fifo);
     for w in &warnings {
         eprintln!("warning: {w}");
     }
     if let Some(c) = cpu
         && !warnings.iter().any(|w| w.contains("pin"))
     {
-        // SAFETY: a zeroed cpu_set_t is valid; sched_getaffinity fills it for this thread.
-        let only = unsafe {
-            let mut set: libc::cpu_set_t = std::mem::zeroed();
-            libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) == 0
-                && libc::CPU_ISSET(c, &set)
-                && libc::CPU_COUNT(&set) == 1
-        };
         eprintln!(
             "realtime: runner thread pinned to CPU {c}{}",
-            if only {
+            if crate::sys::pinned_only_to(c) {
                 ""
             } else {
                 " (NOT confirmed by sched_getaffinity)"
@@ -182,11 +169,9 @@ pub fn realtime_at_start(cpu: Option<usize>, fifo: Option<i32>) -> Vec<String> {
     if let Some(p) = fifo
         && !warnings.iter().any(|w| w.contains("SCHED_FIFO"))
     {
-        // SAFETY: plain syscall on the calling thread.
-        let policy = unsafe { libc::sched_getscheduler(0) };
         eprintln!(
             "realtime: runner thread under SCHED_FIFO priority {p}{}",
-            if policy == libc::SCHED_FIFO {
+            if crate::sys::is_fifo() {
                 ""
             } else {
                 " (NOT confirmed by sched_getscheduler)"

@@ -1032,7 +1032,7 @@ mod tests {
 
     /// The mock stepper called directly on the resampled input: what the IPC run must match.
     fn reference(samples: &[SurfaceSample], interp: Interpolation, k: u64) -> Vec<Estimate> {
-        let mut r = Resampler::new(DT, interp, 60.0);
+        let mut r = Resampler::new(DT, interp, crate::runner::DEFAULT_MAX_GAP_S);
         let mut st = LagStepper::new(DT, TAU);
         let mut inputs = Vec::new();
         for s in samples {

@@ -18,7 +18,7 @@ use plotters::coord::ranged1d::ValueFormatter;
 use plotters::prelude::*;
 
 use crate::analysis::{Spectrum, amplitude_spectrum, welch_psd};
-use crate::timeseries::Row;
+use crate::output::Row;
 
 /// One run to plot: a label for legends and captions (e.g. "conventional", "composite") and
 /// its output rows in time order.
@@ -497,7 +497,7 @@ fn per_run_time(
 fn fig07(runs: &[Run<'_>]) -> Vec<Panel> {
     overlay_time(
         runs,
-        |r| r.wob_kn,
+        |r| r.bit_force_kn,
         "Bit axial force",
         "Axial force at the bit, kN",
         true,
@@ -510,7 +510,7 @@ fn fig08(runs: &[Run<'_>]) -> Vec<Panel> {
         .enumerate()
         .map(|(i, run)| {
             let spec = rate(run.rows)
-                .map(|fs| amplitude_spectrum(&column(run.rows, |r| r.wob_kn), fs))
+                .map(|fs| amplitude_spectrum(&column(run.rows, |r| r.bit_force_kn), fs))
                 .unwrap_or_default();
             Series {
                 label: run.label.to_string(),
@@ -818,11 +818,11 @@ mod tests {
                     bit_rpm: bit,
                     surface_torque_knm: 18.0 + 0.5 * (torque - 15.0),
                     bit_torque_knm: torque,
-                    wob_kn: wob,
+                    bit_force_kn: wob,
                     hookload_kn: 1200.0,
                     bit_angular_accel_rad_s2: 30.0 * w.cos()
                         + if composite { 20.0 * imp } else { 0.0 },
-                    stuck: u8::from(bit == 0.0),
+                    stuck_flag: u8::from(bit == 0.0),
                     bit_twist_rad: 20.0 - 5.0 * w.cos(),
                     ..Row::default()
                 }
@@ -895,7 +895,7 @@ mod tests {
         let mut rows = synthetic(false);
         rows.truncate(500);
         for r in rows.iter_mut().step_by(7) {
-            r.wob_kn = f64::NAN;
+            r.bit_force_kn = f64::NAN;
             r.bit_rpm = f64::NAN;
             r.bit_twist_rad = f64::NAN;
         }

@@ -38,10 +38,12 @@ use std::io::{self, BufReader, BufWriter, Read, Write};
 use std::path::Path;
 
 use drilltwin_shared::config::fnv1a64;
-use drilltwin_shared::units::{n_to_kn, nm_to_knm, rad_s_to_rpm};
 use drilltwin_shared::{Estimate, SurfaceSample};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
+
+use crate::output::Row;
+use crate::output::csv::EstimateCsv;
 
 /// The first 8 bytes of every recording.
 pub const MAGIC: [u8; 8] = *b"DTWINREC";
@@ -719,39 +721,6 @@ impl<R: Read> Iterator for RecordReader<R> {
     }
 }
 
-/// Column names of [`export_csv`], one per [`Estimate`] field, each with its display unit.
-pub const EXPORT_COLUMNS: [&str; 27] = [
-    "t_s",
-    "input_t_s",
-    "surface_rpm",
-    "hwdp_top_rpm",
-    "bha_top_rpm",
-    "bit_rpm",
-    "bit_angular_accel_rad_s2",
-    "bit_twist_rad",
-    "bit_torque_knm",
-    "bit_force_kn",
-    "bit_axial_velocity_m_s",
-    "surface_torque_knm",
-    "hookload_kn",
-    "max_contact_force_kn",
-    "max_contact_depth_m",
-    "severity_ratio",
-    "residual_ratio",
-    "health_bits",
-    "sweeps_count",
-    "stuck_flag",
-    // The estimator's fields (Estimate v2, docs/estimation.md), appended so that existing
-    // column positions do not move.
-    "torque_innovation_knm",
-    "torque_innovation_rms_knm",
-    "hookload_innovation_kn",
-    "speed_correction_rpm",
-    "friction_scale_ratio",
-    "wob_offset_kn",
-    "estimator_bits",
-];
-
 /// What [`export_csv`] did.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct ExportSummary {
@@ -765,16 +734,15 @@ pub struct ExportSummary {
     pub problems: Vec<String>,
 }
 
-/// Write the estimates of a recording as CSV in display units (rpm, kN, kN·m; columns
-/// [`EXPORT_COLUMNS`]). Corrupt records are skipped and a torn tail ends the export; both are
+/// Write the estimates of a recording as CSV in display units (rpm, kN, kN·m; the columns of
+/// the one display table, [`crate::output::Row::COLUMNS`], as in `timeseries.csv`). Corrupt records are skipped and a torn tail ends the export; both are
 /// reported in the summary. I/O errors reading the recording or writing `out` are returned.
 pub fn export_csv(
     reader: impl IntoIterator<Item = Result<Record, RecordError>>,
     out: impl Write,
 ) -> Result<ExportSummary, RecordError> {
-    let mut w = ::csv::Writer::from_writer(out);
     let out_err = |e: ::csv::Error| RecordError::Output(io::Error::other(e.to_string()));
-    w.write_record(EXPORT_COLUMNS).map_err(out_err)?;
+    let mut w = EstimateCsv::new(out).map_err(out_err)?;
     let mut summary = ExportSummary::default();
     fn note(s: &mut ExportSummary, e: &RecordError) {
         if s.problems.len() < 16 {
@@ -799,36 +767,7 @@ pub fn export_csv(
             }
             Err(err) => return Err(err),
         };
-        let row: [String; EXPORT_COLUMNS.len()] = [
-            e.time_s.to_string(),
-            e.input_time_s.to_string(),
-            rad_s_to_rpm(e.surface_speed_rad_s).to_string(),
-            rad_s_to_rpm(e.hwdp_top_speed_rad_s).to_string(),
-            rad_s_to_rpm(e.bha_top_speed_rad_s).to_string(),
-            rad_s_to_rpm(e.bit_speed_rad_s).to_string(),
-            e.bit_angular_accel_rad_s2.to_string(),
-            e.bit_twist_rad.to_string(),
-            nm_to_knm(e.bit_torque_nm).to_string(),
-            n_to_kn(e.bit_force_n).to_string(),
-            e.bit_axial_velocity_m_s.to_string(),
-            nm_to_knm(e.surface_torque_nm).to_string(),
-            n_to_kn(e.hook_load_n).to_string(),
-            n_to_kn(e.max_contact_force_n).to_string(),
-            e.max_contact_depth_m.to_string(),
-            e.severity.to_string(),
-            e.residual.to_string(),
-            e.health.0.to_string(),
-            e.sweeps.to_string(),
-            e.stuck.to_string(),
-            nm_to_knm(e.torque_innovation_nm).to_string(),
-            nm_to_knm(e.torque_innovation_rms_nm).to_string(),
-            n_to_kn(e.hook_load_innovation_n).to_string(),
-            rad_s_to_rpm(e.speed_correction_rad_s).to_string(),
-            e.friction_scale.to_string(),
-            n_to_kn(e.wob_offset_n).to_string(),
-            e.estimator.to_string(),
-        ];
-        w.write_record(&row).map_err(out_err)?;
+        w.write(&Row::from_estimate(&e)).map_err(out_err)?;
         summary.estimates += 1;
     }
     w.flush().map_err(RecordError::Output)?;
@@ -838,6 +777,7 @@ pub fn export_csv(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use drilltwin_shared::units::rad_s_to_rpm;
     use drilltwin_shared::{Channels, Health};
 
     fn sample(i: u64) -> SurfaceSample {
@@ -1273,10 +1213,10 @@ mod tests {
         let text = String::from_utf8(out).unwrap();
         let mut rdr = ::csv::Reader::from_reader(text.as_bytes());
         let headers: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
-        assert_eq!(headers, EXPORT_COLUMNS);
+        assert_eq!(headers, Row::COLUMNS);
         let rows: Vec<::csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
         assert_eq!(rows.len(), 2);
-        let col = |name: &str| EXPORT_COLUMNS.iter().position(|c| *c == name).unwrap();
+        let col = |name: &str| Row::COLUMNS.iter().position(|c| *c == name).unwrap();
         let get = |name: &str| rows[0][col(name)].parse::<f64>().unwrap();
         let e = estimate(1);
         assert!((get("surface_rpm") - rad_s_to_rpm(12.0)).abs() < 1e-9);

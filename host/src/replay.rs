@@ -26,11 +26,8 @@ use crate::kernel_cmd::{TwinStepper, decode_config};
 use crate::live::{HostOptions, run_host};
 use crate::record::{Header, Record, RecordReader};
 use crate::run_cmd::{KernelSupervisor, unique_instance};
-use crate::runner::{Interpolation, Resampler, Stepper};
+use crate::runner::{DEFAULT_MAX_GAP_S, Interpolation, Resampler, Stepper};
 use crate::twin_any::TWIN_STACK_BYTES;
-
-/// The runner's default gap that re-anchors the grid (kept equal to `drilltwin kernel`'s).
-pub const MAX_GAP_S: f64 = 60.0;
 
 /// A recording, read whole.
 #[derive(Debug, Clone)]
@@ -85,7 +82,7 @@ pub fn run_inproc(
         .spawn(move || -> anyhow::Result<Vec<Estimate>> {
             let mut st = TwinStepper::new(&cfg).map_err(anyhow::Error::msg)?;
             let k = u64::from(publish_every.or(st.publish_every()).unwrap_or(1).max(1));
-            let mut r = Resampler::new(st.dt_s(), interp, MAX_GAP_S);
+            let mut r = Resampler::new(st.dt_s(), interp, DEFAULT_MAX_GAP_S);
             let mut buf: Vec<SurfaceInput> = Vec::new();
             let mut out = Vec::new();
             let mut step = 0u64;
@@ -156,7 +153,8 @@ pub struct Diff {
     pub lengths: (usize, usize),
     /// Estimates with at least one field not bit-identical.
     pub differing: usize,
-    /// Per field: name, count differing, max abs difference.
+    /// Per field of [`Estimate::FIELD_NAMES`], in its order: name, count differing, max abs
+    /// difference (SI).
     pub fields: Vec<(&'static str, usize, f64)>,
 }
 
@@ -167,41 +165,20 @@ impl Diff {
     }
 }
 
-type Getter = fn(&Estimate) -> f64;
-
-const FIELDS: [(&str, Getter); 20] = [
-    ("time_s", |e| e.time_s),
-    ("input_time_s", |e| e.input_time_s),
-    ("surface_speed_rad_s", |e| e.surface_speed_rad_s),
-    ("hwdp_top_speed_rad_s", |e| e.hwdp_top_speed_rad_s),
-    ("bha_top_speed_rad_s", |e| e.bha_top_speed_rad_s),
-    ("bit_speed_rad_s", |e| e.bit_speed_rad_s),
-    ("bit_angular_accel_rad_s2", |e| e.bit_angular_accel_rad_s2),
-    ("bit_twist_rad", |e| e.bit_twist_rad),
-    ("bit_torque_nm", |e| e.bit_torque_nm),
-    ("bit_force_n", |e| e.bit_force_n),
-    ("bit_axial_velocity_m_s", |e| e.bit_axial_velocity_m_s),
-    ("surface_torque_nm", |e| e.surface_torque_nm),
-    ("hook_load_n", |e| e.hook_load_n),
-    ("max_contact_force_n", |e| e.max_contact_force_n),
-    ("max_contact_depth_m", |e| e.max_contact_depth_m),
-    ("severity", |e| e.severity),
-    ("residual", |e| e.residual),
-    ("health", |e| f64::from(e.health.0)),
-    ("sweeps", |e| f64::from(e.sweeps)),
-    ("stuck", |e| f64::from(e.stuck)),
-];
-
-/// Compare two estimate series bit for bit.
+/// Compare two estimate series bit for bit, every field of [`Estimate::FIELD_NAMES`].
 pub fn compare(recorded: &[Estimate], replayed: &[Estimate]) -> Diff {
     let n = recorded.len().min(replayed.len());
-    let mut fields: Vec<(&'static str, usize, f64)> =
-        FIELDS.iter().map(|(name, _)| (*name, 0, 0.0)).collect();
+    let mut fields: Vec<(&'static str, usize, f64)> = Estimate::FIELD_NAMES
+        .iter()
+        .map(|name| (*name, 0, 0.0))
+        .collect();
     let mut differing = 0;
     for (a, b) in recorded[..n].iter().zip(&replayed[..n]) {
         let mut any = false;
-        for (slot, (_, get)) in fields.iter_mut().zip(FIELDS.iter()) {
-            let (x, y) = (get(a), get(b));
+        for (slot, (x, y)) in fields
+            .iter_mut()
+            .zip(a.fields().into_iter().zip(b.fields()))
+        {
             if x.to_bits() != y.to_bits() {
                 any = true;
                 slot.1 += 1;
@@ -292,9 +269,9 @@ pub fn replay_options(
     }
     if let Some(r) = header.runner {
         let g = f64::from_bits(r.max_gap_s_bits);
-        if g.to_bits() != MAX_GAP_S.to_bits() {
+        if g.to_bits() != DEFAULT_MAX_GAP_S.to_bits() {
             caveats.push(format!(
-                "the recorded kernel re-anchored the grid after gaps of {g} s, this replay after {MAX_GAP_S} s"
+                "the recorded kernel re-anchored the grid after gaps of {g} s, this replay after {DEFAULT_MAX_GAP_S} s"
             ));
         }
     }
@@ -352,7 +329,7 @@ pub fn replay(
     })
 }
 
-/// `drilltwin export REC --csv`: the estimates as CSV ([`crate::record::EXPORT_COLUMNS`]).
+/// `drilltwin export REC --csv`: the estimates as CSV ([`crate::output::Row::COLUMNS`]).
 pub fn export(path: &Path, out: Option<&Path>) -> anyhow::Result<crate::record::ExportSummary> {
     let r = RecordReader::open(path).with_context(|| format!("cannot open {}", path.display()))?;
     let s = match out {
@@ -364,4 +341,29 @@ pub fn export(path: &Path, out: Option<&Path>) -> anyhow::Result<crate::record::
         None => crate::record::export_csv(r, std::io::stdout().lock())?,
     };
     Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A replay that differs from the recording only in an estimator field is reported as
+    /// different, with that field named: the comparison covers every field of `Estimate`.
+    #[test]
+    fn a_difference_in_any_field_is_reported() {
+        let recorded = vec![Estimate::default(); 3];
+        let mut replayed = recorded.clone();
+        replayed[1].friction_scale = 1.25;
+        let d = compare(&recorded, &replayed);
+        assert!(!d.identical(), "{d:?}");
+        assert_eq!(d.differing, 1);
+        let changed: Vec<_> = d.fields.iter().filter(|f| f.1 > 0).collect();
+        assert_eq!(changed, [&("friction_scale", 1, 1.25)]);
+        // The integer fields too.
+        let mut replayed = recorded.clone();
+        replayed[2].estimator = 3;
+        let d = compare(&recorded, &replayed);
+        assert_eq!(d.differing, 1, "{d:?}");
+        assert!(d.fields.iter().any(|f| f.0 == "estimator" && f.1 == 1));
+    }
 }

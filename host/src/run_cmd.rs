@@ -26,7 +26,7 @@ use crate::host_cmd::{self, HostCmd};
 use crate::ipc::{self, WaitStrategy};
 use crate::live::{Pull, SampleSource};
 use crate::sources::{CountedSource, SourceStats};
-use crate::synth::{self, SynthOptions, TRUTH_COLUMNS, Truth};
+use crate::synth::{self, SynthOptions, Truth};
 
 /// Options of `drilltwin run`.
 #[derive(Debug, Clone)]
@@ -332,18 +332,7 @@ pub fn run(cmd: &RunCmd, stop: &'static AtomicBool) -> anyhow::Result<()> {
         return Err(e.context("synthetic stream failed"));
     }
     if let Some(d) = &cmd.out {
-        let p = d.join("truth.csv");
-        let mut w = ::csv::Writer::from_path(&p)
-            .with_context(|| format!("cannot create {}", p.display()))?;
-        w.write_record(std::iter::once("t_s").chain(TRUTH_COLUMNS))?;
-        for t in truth.borrow().iter() {
-            w.write_record(
-                std::iter::once(t.t_s)
-                    .chain(t.display())
-                    .map(|v| v.to_string()),
-            )?;
-        }
-        w.flush()?;
+        crate::output::csv::write_truth(d, &truth.borrow())?;
     }
     println!("{}", summary.accounting());
     if let Some(e) = &summary.record_error {

@@ -151,6 +151,11 @@ pub enum Interpolation {
     Linear,
 }
 
+/// The default gap that re-anchors the grid, s: a forward jump in rig time longer than this
+/// starts a new grid at the new sample instead of stepping through the gap (`drilltwin
+/// kernel`, replay, `simulate --estimate` and `evaluate` alike).
+pub const DEFAULT_MAX_GAP_S: f64 = 60.0;
+
 /// Counters of a [`Resampler`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct ResampleStats {
@@ -321,7 +326,7 @@ impl Default for KernelOptions {
             interpolation: Interpolation::default(),
             publish_every: 1,
             publish_override: None,
-            max_gap_s: 60.0,
+            max_gap_s: DEFAULT_MAX_GAP_S,
             estimate_window: Some(ipc::ESTIMATE_BUFFER / 2),
             cpu: None,
             fifo_priority: None,
@@ -455,54 +460,6 @@ pub struct KernelReport {
     pub discarded: u64,
     /// Sessions ended by a host heartbeat timeout.
     pub host_timeouts: u64,
-}
-
-/// Pin the calling thread to `cpu` and/or switch it to SCHED_FIFO. Failures (not permitted,
-/// no such CPU) are returned as warnings and logged; the caller continues unpinned/unprioritised.
-pub fn apply_realtime(cpu: Option<usize>, fifo_priority: Option<i32>) -> Vec<String> {
-    let mut warnings = Vec::new();
-    if let Some(cpu) = cpu {
-        let max = 8 * std::mem::size_of::<libc::cpu_set_t>();
-        // SAFETY: cpu_set_t is plain data; `cpu` is checked against its size before CPU_SET.
-        let rc = unsafe {
-            let mut set: libc::cpu_set_t = std::mem::zeroed();
-            if cpu >= max {
-                -1
-            } else {
-                libc::CPU_ZERO(&mut set);
-                libc::CPU_SET(cpu, &mut set);
-                libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
-            }
-        };
-        if cpu >= max {
-            warnings.push(format!(
-                "cannot pin to CPU {cpu}: beyond the largest CPU number {}; running unpinned",
-                max - 1
-            ));
-        } else if rc != 0 {
-            warnings.push(format!(
-                "cannot pin to CPU {cpu}: {}; running unpinned",
-                std::io::Error::last_os_error()
-            ));
-        }
-    }
-    if let Some(prio) = fifo_priority {
-        let param = libc::sched_param {
-            sched_priority: prio,
-        };
-        // SAFETY: plain syscall on the calling thread with a valid parameter struct.
-        let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
-        if rc != 0 {
-            warnings.push(format!(
-                "cannot switch to SCHED_FIFO priority {prio}: {}; running SCHED_OTHER",
-                std::io::Error::last_os_error()
-            ));
-        }
-    }
-    for w in &warnings {
-        log::warn!("{w}");
-    }
-    warnings
 }
 
 struct Session {
@@ -676,7 +633,7 @@ pub fn run_kernel(
     if opts.max_gap_s.is_nan() || opts.max_gap_s <= 0.0 {
         return Err(RunnerError::InvalidOptions("max_gap_s must be positive"));
     }
-    let realtime_warnings = apply_realtime(opts.cpu, opts.fifo_priority);
+    let realtime_warnings = crate::sys::apply_realtime(opts.cpu, opts.fifo_priority);
     let cfg = ipc::iox_config(&opts.ipc.instance)?;
     let cleanup = ipc::cleanup_stale(&cfg)?;
     let ports = KernelPorts::open(&cfg, &opts.ipc)?;
@@ -1101,16 +1058,6 @@ mod tests {
             e = s.step(&u);
         }
         assert!((e.bit_speed_rad_s - 10.0).abs() < 1e-6);
-    }
-
-    #[test]
-    fn realtime_failures_are_warnings() {
-        let w = apply_realtime(Some(100_000), None);
-        assert_eq!(w.len(), 1);
-        assert!(w[0].contains("unpinned"));
-        // Negative priority is invalid for SCHED_FIFO whatever the privileges.
-        let w = apply_realtime(None, Some(-5));
-        assert_eq!(w.len(), 1);
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //! the summary, the paper's figures and the side-by-side table.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
@@ -15,8 +15,8 @@ use serde::Serialize;
 
 use crate::analysis::{BhaSummary, summarize};
 use crate::config_file::{Bha, bha_variant};
+use crate::output::Row;
 use crate::plot::{Run, write_paper_figures};
-use crate::timeseries::Row;
 use crate::twin_any::{AnyTwin, TWIN_STACK_BYTES};
 
 /// Run facts of one BHA.
@@ -117,7 +117,7 @@ pub fn run_bha_with(
             let mut r = crate::runner::Resampler::new(
                 twin.dt(),
                 crate::runner::Interpolation::Linear,
-                crate::replay::MAX_GAP_S,
+                crate::runner::DEFAULT_MAX_GAP_S,
             );
             let mut pending = std::collections::VecDeque::new();
             let mut buf = Vec::new();
@@ -411,36 +411,6 @@ struct SummaryFile<'a> {
     bha: serde_json::Map<String, serde_json::Value>,
 }
 
-/// Write `DIR/<bha>/timeseries.csv`.
-pub fn write_timeseries(dir: &Path, rows: &[Row]) -> anyhow::Result<PathBuf> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let path = dir.join("timeseries.csv");
-    let mut w = csv::Writer::from_path(&path)
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    for r in rows {
-        w.serialize(r)?;
-    }
-    w.flush()?;
-    Ok(path)
-}
-
-/// Write `DIR/truth.csv` (`simulate --estimate`): the truth's downhole channels at its samples.
-pub fn write_truth(dir: &Path, truth: &[crate::synth::Truth]) -> anyhow::Result<PathBuf> {
-    let path = dir.join("truth.csv");
-    let mut w = csv::Writer::from_path(&path)
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    w.write_record(std::iter::once("t_s").chain(crate::synth::TRUTH_COLUMNS))?;
-    for t in truth {
-        w.write_record(
-            std::iter::once(t.t_s)
-                .chain(t.display())
-                .map(|v| v.to_string()),
-        )?;
-    }
-    w.flush()?;
-    Ok(path)
-}
-
 /// Run the simulation for every requested BHA (in parallel threads) and write all outputs.
 pub fn simulate(cfg: &Config, origin: &str, opts: &SimulateOptions) -> anyhow::Result<Vec<BhaRun>> {
     let mut variants = Vec::new();
@@ -481,9 +451,9 @@ pub fn simulate(cfg: &Config, origin: &str, opts: &SimulateOptions) -> anyhow::R
         .with_context(|| format!("cannot create {}", opts.out.display()))?;
     for (r, t) in runs.iter().zip(&truths) {
         let dir = opts.out.join(r.bha.name());
-        write_timeseries(&dir, &r.rows)?;
+        crate::output::csv::write_timeseries(&dir, &r.rows)?;
         if opts.estimate.is_some() {
-            write_truth(&dir, t)?;
+            crate::output::csv::write_truth(&dir, t)?;
         }
     }
     let mut bha = serde_json::Map::new();

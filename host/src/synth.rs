@@ -19,7 +19,7 @@
 //! truth is stepped with the offset WOB.
 //!
 //! and, separately ([`Truth`]), the true downhole channels: bit rpm, bit torque, WOB at the bit,
-//! stuck. The noise comes from a seeded SplitMix64 + Box–Muller generator, so a run is
+//! stuck. The noise comes from the seeded SplitMix64 + Box–Muller generator ([`crate::rng`]), so a run is
 //! deterministic given the configuration and the seed.
 //!
 //! [`SynthStream`] produces the samples lazily (it owns the twin; build it on a thread with a
@@ -36,6 +36,7 @@ use drilltwin_shared::{Channels, Config, Estimate, SurfaceInput, SurfaceSample};
 
 use crate::ingest::csv::CsvSurfaceWriter;
 use crate::ingest::wits0::{ItemMap, Wits0Writer};
+use crate::rng::Noise;
 use crate::twin_any::{AnyTwin, TWIN_STACK_BYTES};
 
 /// Surface speed noise, rpm (standard deviation).
@@ -160,46 +161,6 @@ impl Truth {
             n_to_kn(self.wob_at_bit_n),
             f64::from(self.stuck),
         ]
-    }
-}
-
-/// A small deterministic generator: SplitMix64 with Box–Muller normals.
-#[derive(Debug, Clone)]
-pub struct Noise {
-    state: u64,
-    spare: Option<f64>,
-}
-
-impl Noise {
-    /// A generator for `seed`.
-    pub fn new(seed: u64) -> Self {
-        Self {
-            state: seed ^ 0x9E37_79B9_7F4A_7C15,
-            spare: None,
-        }
-    }
-
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Standard normal.
-    pub fn normal(&mut self) -> f64 {
-        if let Some(s) = self.spare.take() {
-            return s;
-        }
-        let u1 = self.uniform().max(f64::MIN_POSITIVE);
-        let u2 = self.uniform();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let (s, c) = (2.0 * std::f64::consts::PI * u2).sin_cos();
-        self.spare = Some(r * s);
-        r * c
     }
 }
 
@@ -416,21 +377,6 @@ pub fn write(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn noise_is_deterministic_and_normal() {
-        let mut a = Noise::new(5);
-        let mut b = Noise::new(5);
-        let xs: Vec<f64> = (0..20_000).map(|_| a.normal()).collect();
-        let ys: Vec<f64> = (0..20_000).map(|_| b.normal()).collect();
-        assert_eq!(xs, ys);
-        let mean = xs.iter().sum::<f64>() / xs.len() as f64;
-        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64;
-        assert!(
-            mean.abs() < 0.03 && (var - 1.0).abs() < 0.05,
-            "{mean} {var}"
-        );
-    }
 
     #[test]
     fn stream_is_deterministic() {

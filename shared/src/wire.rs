@@ -126,6 +126,16 @@ impl Health {
     /// window's (a start-up transient reads as a large severity). A state, not a fault.
     pub const SEVERITY_WINDOW_FILLING: u32 = 1 << 11;
 
+    /// Every bit that reports on the input rather than on the physics: a rejected value, and
+    /// each held channel (time, speed, WOB, torque, hook load, tool).
+    pub const INPUT_MASK: u32 = Self::INPUT_REJECTED
+        | Self::HELD_TIME
+        | Self::HELD_SPEED
+        | Self::HELD_WOB
+        | Self::HELD_TORQUE
+        | Self::HELD_HOOK_LOAD
+        | Self::HELD_TOOL;
+
     /// Is `bit` set?
     pub const fn has(self, bit: u32) -> bool {
         self.0 & bit != 0
@@ -203,8 +213,47 @@ pub struct Estimate {
 
 /// Number of `f64` fields of [`Estimate`].
 pub const ESTIMATE_F64_FIELDS: usize = 23;
+/// Number of integer fields of [`Estimate`]: `health`, `sweeps`, `stuck`, `estimator`.
+pub const ESTIMATE_INT_FIELDS: usize = 4;
+/// Number of fields of [`Estimate`] (the padding is not a field).
+pub const ESTIMATE_FIELDS: usize = ESTIMATE_F64_FIELDS + ESTIMATE_INT_FIELDS;
 
 impl Estimate {
+    /// The name of every field, in declaration order: the [`Estimate::f64_fields`] first, then
+    /// the [`Estimate::int_fields`]. Index `i` names `fields()[i]`. With [`Estimate::fields`]
+    /// this is the one list that comparisons (`drilltwin replay`) and display tables (the
+    /// host's CSV columns) iterate, so a new field cannot be missed; the host tests that the
+    /// names and the values match the struct's own (serde) field names.
+    pub const FIELD_NAMES: [&'static str; ESTIMATE_FIELDS] = [
+        "time_s",
+        "input_time_s",
+        "surface_speed_rad_s",
+        "hwdp_top_speed_rad_s",
+        "bha_top_speed_rad_s",
+        "bit_speed_rad_s",
+        "bit_angular_accel_rad_s2",
+        "bit_twist_rad",
+        "bit_torque_nm",
+        "bit_force_n",
+        "bit_axial_velocity_m_s",
+        "surface_torque_nm",
+        "hook_load_n",
+        "max_contact_force_n",
+        "max_contact_depth_m",
+        "severity",
+        "residual",
+        "torque_innovation_nm",
+        "torque_innovation_rms_nm",
+        "hook_load_innovation_n",
+        "speed_correction_rad_s",
+        "friction_scale",
+        "wob_offset_n",
+        "health",
+        "sweeps",
+        "stuck",
+        "estimator",
+    ];
+
     /// Every `f64` field, in declaration order: the one list that finiteness checks (the
     /// kernel's recovery, the fuzz targets, the tests) iterate, so a new field cannot be missed.
     pub fn f64_fields(&self) -> [f64; ESTIMATE_F64_FIELDS] {
@@ -233,6 +282,34 @@ impl Estimate {
             self.friction_scale,
             self.wob_offset_n,
         ]
+    }
+
+    /// Every integer field, in declaration order: `health` (bits), `sweeps`, `stuck`,
+    /// `estimator` (bits).
+    pub fn int_fields(&self) -> [u32; ESTIMATE_INT_FIELDS] {
+        [
+            self.health.0,
+            self.sweeps,
+            u32::from(self.stuck),
+            u32::from(self.estimator),
+        ]
+    }
+
+    /// Every field as an `f64` (the integers converted exactly), in the order of
+    /// [`Estimate::FIELD_NAMES`]. Two estimates are bit-identical iff these are, bit for bit.
+    pub fn fields(&self) -> [f64; ESTIMATE_FIELDS] {
+        let mut out = [0.0; ESTIMATE_FIELDS];
+        for (o, v) in out.iter_mut().zip(self.f64_fields()) {
+            *o = v;
+        }
+        for (o, v) in out
+            .iter_mut()
+            .skip(ESTIMATE_F64_FIELDS)
+            .zip(self.int_fields())
+        {
+            *o = f64::from(v);
+        }
+        out
     }
 }
 
@@ -482,6 +559,32 @@ impl ConfigMsg {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn estimate_field_names_are_unique_and_name_the_values() {
+        let names = Estimate::FIELD_NAMES;
+        for (i, a) in names.iter().enumerate() {
+            assert!(!names[i + 1..].contains(a), "{a} twice");
+        }
+        let e = Estimate {
+            input_time_s: 3.5,
+            friction_scale: 1.25,
+            health: Health(Health::CONTACT),
+            sweeps: 7,
+            stuck: 1,
+            estimator: EstimatorFlags::SATURATED,
+            ..Estimate::default()
+        };
+        let f = e.fields();
+        let at = |n: &str| f[names.iter().position(|x| *x == n).unwrap()];
+        assert_eq!(at("input_time_s"), 3.5);
+        assert_eq!(at("friction_scale"), 1.25);
+        assert_eq!(at("health"), f64::from(Health::CONTACT));
+        assert_eq!(at("sweeps"), 7.0);
+        assert_eq!(at("stuck"), 1.0);
+        assert_eq!(at("estimator"), f64::from(EstimatorFlags::SATURATED));
+        assert_eq!(f[..ESTIMATE_F64_FIELDS], e.f64_fields());
+    }
 
     #[test]
     fn config_msg_round_trip() {

@@ -3,6 +3,8 @@
 
 use drilltwin::kernel::{Config, Estimate, SurfaceInput, Twin};
 
+pub mod input_oracle;
+
 /// Run `f` on a thread with a stack large enough to build any twin.
 pub fn big_stack<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
     std::thread::Builder::new()
