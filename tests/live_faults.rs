@@ -48,7 +48,7 @@ fn report(case: &str, h: &Proc) -> Acc {
 
 /// Every field of every recorded estimate is finite.
 fn estimates_finite(rec: &Path) -> usize {
-    let r = drilltwin_host::replay::read(rec).unwrap();
+    let r = drilltwin_host::record::read(rec).unwrap();
     for (i, e) in r.estimates.iter().enumerate() {
         let v = e.f64_fields();
         assert!(v.iter().all(|x| x.is_finite()), "estimate {i}: {e:?}");
@@ -220,7 +220,7 @@ fn d_full_disk_while_recording_is_reported_and_the_recording_stays_readable() {
     );
     // The recording is readable up to its last whole record: at most a torn tail, and every
     // recorded input is the CSV's, in order.
-    let r = drilltwin_host::replay::read(&rec).unwrap();
+    let r = drilltwin_host::record::read(&rec).unwrap();
     assert!(r.problems.len() <= 1, "{:?}", r.problems);
     if let Some(p) = r.problems.first() {
         assert!(p.starts_with("torn tail"), "{p}");

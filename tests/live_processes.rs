@@ -8,11 +8,11 @@ mod common;
 use std::time::{Duration, Instant};
 
 use common::{Proc, num_after, samples, small_config, write_csv};
+use drilltwin::shared::Interpolation;
 use drilltwin_host::ingest::csv::{CsvOptions, CsvSurfaceReader};
-use drilltwin_host::kernel_cmd::encode_config;
+use drilltwin_host::link::stepper::encode_config;
 use drilltwin_host::output::Row;
-use drilltwin_host::replay;
-use drilltwin_host::runner::Interpolation;
+use drilltwin_host::record::{self, replay};
 
 const T: Duration = Duration::from_secs(60);
 
@@ -79,7 +79,7 @@ fn hundred_thousand_samples_end_to_end_bit_identical_to_in_process() {
     let (cfg_v, _) = drilltwin_host::config_file::load(Some(&cfg)).unwrap();
     let blob = encode_config(&cfg_v).unwrap();
     let want = replay::run_inproc(&blob, &inputs, Interpolation::Linear, None).unwrap();
-    let r = replay::read(&rec).unwrap();
+    let r = record::read(&rec).unwrap();
     assert!(r.problems.is_empty(), "{:?}", r.problems);
     assert_eq!(r.inputs.len(), n);
     for (a, b) in r.inputs.iter().zip(&inputs) {
@@ -307,7 +307,7 @@ fn sigterm_and_sigint_end_host_and_kernel_cleanly_and_leave_nothing_stale() {
         assert!(acc.sent > 0 && acc.sent < 30_000, "{line}");
         assert_eq!((acc.dropped, acc.est_lost), (0, 0), "{line}");
         // The recording is closed and readable: every sample sent is in it, no torn tail.
-        let r = replay::read(&rec).unwrap();
+        let r = record::read(&rec).unwrap();
         assert!(r.problems.is_empty(), "{:?}", r.problems);
         assert_eq!(r.inputs.len() as u64, acc.sent);
         assert_eq!(r.estimates.len() as u64, acc.est);
@@ -407,7 +407,7 @@ fn ctrl_c_of_drilltwin_run_stops_kernel_child_and_host_cleanly() {
     acc.assert_closed(&line);
     assert_eq!((acc.dropped, acc.est_lost), (0, 0), "{line}");
     assert!(!common::pid_alive(pid), "kernel child {pid} still alive");
-    let r = replay::read(&out.join("session.rec")).unwrap();
+    let r = record::read(&out.join("session.rec")).unwrap();
     assert!(r.problems.is_empty(), "{:?}", r.problems);
     assert_eq!(r.inputs.len() as u64, acc.sent);
 }
@@ -544,9 +544,12 @@ fn a_recording_replays_bit_identically_with_the_kernel_options_it_recorded() {
     );
     assert!(h.wait(T).success(), "{}", h.stderr_text());
     k.term();
-    let r = replay::read(&rec).unwrap();
+    let r = record::read(&rec).unwrap();
     let runner = r.header.runner.expect("runner options in the header");
-    assert_eq!((runner.interp, runner.publish_every), (1, 3));
+    assert_eq!(
+        (runner.interpolation, runner.publish_every),
+        (Some(Interpolation::Hold), 3)
+    );
     assert_eq!(r.header.version, drilltwin_host::record::FORMAT_VERSION);
     // Neither replay is told the options, both reproduce the recording bit for bit.
     for (name, extra) in [

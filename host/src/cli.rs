@@ -27,15 +27,15 @@ use drilltwin_shared::config::fnv1a64;
 
 use crate::config_file::{self, Bha, ConfigFileError};
 use crate::host_cmd::{self, HostCmd};
-use crate::ipc::WaitStrategy;
 use crate::kernel_cmd::{self, KernelCmd};
-use crate::live::FlowControl;
-use crate::replay;
+use crate::link::host_end::FlowControl;
+use crate::link::transport::WaitStrategy;
+use crate::record;
 use crate::run_cmd::{self, RunCmd};
-use crate::runner::Interpolation;
 use crate::simulate::{SimulateOptions, simulate, table};
-use crate::sources::{self, Pace, SourceSpec};
-use crate::synth::{self, SynthOptions};
+use crate::source::synth::{self, SynthOptions};
+use crate::source::{self, Pace, SourceSpec};
+use drilltwin_shared::Interpolation;
 
 /// drilltwin — an onboard digital twin of a rotating drill string.
 #[derive(Debug, Parser)]
@@ -111,12 +111,12 @@ impl std::str::FromStr for FlowArg {
         }
         s.strip_prefix("credit:")
             .and_then(|n| n.parse::<usize>().ok())
-            .filter(|n| (1..=crate::ipc::SAMPLE_BUFFER / 2).contains(n))
+            .filter(|n| (1..=crate::link::transport::SAMPLE_BUFFER / 2).contains(n))
             .map(|window| FlowArg(FlowControl::Credit { window }))
             .ok_or_else(|| {
                 format!(
                     "bad --flow {s:?}: use credit:N with N in 1..={} or overwrite",
-                    crate::ipc::SAMPLE_BUFFER / 2
+                    crate::link::transport::SAMPLE_BUFFER / 2
                 )
             })
     }
@@ -257,16 +257,16 @@ pub enum Command {
         /// WITS0 over TCP: send the Pason handshake / keep-alive frame `&&␍␊0111-9999␍␊!!␍␊`
         /// on connect and every this many seconds (0: never). Pason EDRs send nothing without it;
         /// other servers ignore it (item 0111 with the null value -9999).
-        #[arg(long, default_value_t = crate::sources::DEFAULT_KEEPALIVE_S)]
+        #[arg(long, default_value_t = crate::source::wits0_link::DEFAULT_KEEPALIVE_S)]
         wits_keepalive: f64,
         /// Flow control: `credit:N` (at most N samples unacknowledged, 1..=128; default
         /// credit:64) or `overwrite` (never wait; overwritten samples are counted as dropped).
         #[arg(long, default_value = "credit:64", hide = true)]
         flow: FlowArg,
-        /// Testing aid: inject faults into the input ([`crate::faults`] spec, e.g.
+        /// Testing aid: inject faults into the input ([`crate::source::faulty`] spec, e.g.
         /// `seed=1,drop=0.01,dup=0.01`).
         #[arg(long, hide = true)]
-        inject_faults: Option<crate::faults::FaultSpec>,
+        inject_faults: Option<crate::source::faulty::FaultSpec>,
     },
     /// Write a synthetic rig stream (truth twin + sensor noise) with the true downhole channels.
     Synth {
@@ -497,7 +497,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             let locked = match config {
                 Some(p) => {
                     let (cfg, _) = config_file::load_compiled(Some(&p))?;
-                    let blob = kernel_cmd::encode_config(&cfg)?;
+                    let blob = crate::link::stepper::encode_config(&cfg)?;
                     Some((cfg, fnv1a64(&blob)))
                 }
                 None => None,
@@ -511,7 +511,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 wait: wait.strategy(),
                 interpolation: interp.into(),
                 publish_every,
-                max_gap_s: crate::runner::DEFAULT_MAX_GAP_S,
+                max_gap_s: crate::resample::DEFAULT_MAX_GAP_S,
             };
             eprintln!(
                 "kernel: instance {:?}, pid {}",
@@ -543,14 +543,10 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 wits_keepalive.is_finite() && wits_keepalive >= 0.0,
                 "--wits-keepalive {wits_keepalive} must be a number of seconds ≥ 0"
             );
-            let link = sources::Wits0Link {
+            let link = source::Wits0Link {
                 keepalive: (wits_keepalive > 0.0).then(|| Duration::from_secs_f64(wits_keepalive)),
             };
-            let mut src = sources::open(&input, pace, rate_hz, link)?;
-            if let Some(spec) = inject_faults {
-                eprintln!("injecting faults: {spec:?}");
-                src = Box::new(crate::faults::FaultySource::new(src, spec));
-            }
+            let mut src = source::open(&input, pace, rate_hz, link)?;
             let cmd = HostCmd {
                 instance,
                 config: cfg,
@@ -562,7 +558,16 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 live: !quiet,
                 flow: flow.0,
             };
-            let s = host_cmd::run(&cmd, src.as_mut(), &mut |_| {}, stop)?;
+            let s = match inject_faults {
+                Some(spec) => {
+                    eprintln!("injecting faults: {spec:?}");
+                    let mut faulty = crate::source::faulty::FaultySource::new(src, spec);
+                    let mut s = host_cmd::run(&cmd, &mut faulty, &mut |_| {}, stop)?;
+                    s.faults = Some(faulty.fault_stats());
+                    s
+                }
+                None => host_cmd::run(&cmd, src.as_mut(), &mut |_| {}, stop)?,
+            };
             eprintln!("{}", s.accounting());
             if s.report.unaccounted() != 0 {
                 anyhow::bail!(
@@ -690,7 +695,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             interp,
             publish_every,
         } => {
-            let r = replay::replay(&rec, inproc, interp.map(Into::into), publish_every)?;
+            let r = record::replay::replay(&rec, inproc, interp.map(Into::into), publish_every)?;
             println!("{}", r.summary());
             if !r.diff.identical() && r.caveats.is_empty() {
                 anyhow::bail!("replay differs although version and configuration match");
@@ -698,7 +703,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Export { rec, csv: _, out } => {
-            let s = replay::export(&rec, out.as_deref())?;
+            let s = record::export(&rec, out.as_deref())?;
             eprintln!(
                 "exported {} estimates ({} other records, {} bad){}",
                 s.estimates,

@@ -25,9 +25,10 @@ use drilltwin_shared::{Config, Estimate, SurfaceInput, SurfaceSample};
 use serde::Serialize;
 
 use crate::config_file::{Bha, bha_variant};
-use crate::runner::{DEFAULT_MAX_GAP_S, Interpolation, Resampler};
-use crate::synth::{Hidden, SynthOptions, SynthStream, Truth};
+use crate::resample::{DEFAULT_MAX_GAP_S, Resampler};
+use crate::source::synth::{Hidden, SynthOptions, SynthStream, Truth};
 use crate::twin_any::{AnyTwin, TWIN_STACK_BYTES};
+use drilltwin_shared::Interpolation;
 
 /// Truth sampling rate (the comparison grid), Hz.
 pub const TRUTH_HZ: f64 = 100.0;

@@ -1,5 +1,5 @@
 //! `drilltwin host` (and the host half of `drilltwin run`): stream a [`CountedSource`] to the
-//! kernel runner with [`crate::live::run_host_source`], and write what comes back.
+//! kernel runner with [`crate::link::host_end::run_host_source`], and write what comes back.
 //!
 //! Outputs:
 //! * `--out FILE.csv`: one row per estimate in display units (rpm, kN, kN·m), the
@@ -27,45 +27,17 @@ use drilltwin_shared::units::rad_s_to_rpm;
 use drilltwin_shared::wire::EstimateMsg;
 use drilltwin_shared::{Config, Health};
 
-use crate::ipc::{IpcOptions, WaitStrategy};
-use crate::kernel_cmd::encode_config;
-use crate::live::{
-    HostEvent, HostHandler, HostOptions, HostReport, Pull, RunnerInfo, SampleSource,
-};
+use crate::link::host_end::{HostEvent, HostHandler, HostOptions, HostReport};
+use crate::link::stepper::encode_config;
+use crate::link::transport::{IpcOptions, WaitStrategy};
 use crate::output::Row;
 use crate::output::csv::EstimateCsv;
-use crate::record::{Header, Record, Recorder, RunnerOptions};
-use crate::runner::Interpolation;
-use crate::sources::{CountedSource, SourceStats};
-use drilltwin_shared::wire::interp_code;
-
-/// Recorded event: the kernel was lost (`t_s` = host wall time since start).
-pub const EV_KERNEL_LOST: u32 = 1;
-/// Recorded event: a kernel serves the session again (its twin starts afresh).
-pub const EV_RECONNECTED: u32 = 2;
-/// Recorded event: estimates were lost.
-pub const EV_ESTIMATE_GAP: u32 = 3;
-/// Recorded event: the kernel that serves the session after a reconnect runs with other runner
-/// options than the header's (the estimates after it follow those).
-pub const EV_RUNNER_CHANGED: u32 = 4;
-
-/// The recording form of the runner options a kernel reported.
-pub fn runner_options(r: &RunnerInfo) -> RunnerOptions {
-    RunnerOptions {
-        interp: match r.interpolation {
-            Some(Interpolation::Hold) => interp_code::HOLD as u8,
-            Some(Interpolation::Linear) => interp_code::LINEAR as u8,
-            None => interp_code::UNKNOWN as u8,
-        },
-        publish_every: r.publish_every,
-        max_gap_s_bits: r.max_gap_s_bits,
-    }
-}
-
-/// The tool version written into recordings.
-pub fn tool_version() -> String {
-    format!("drilltwin {}", env!("CARGO_PKG_VERSION"))
-}
+use crate::record::{
+    EV_ESTIMATE_GAP, EV_KERNEL_LOST, EV_RECONNECTED, EV_RUNNER_CHANGED, Header, Record, Recorder,
+    tool_version,
+};
+use crate::source::{CountedSource, InjectedStats, Pull, SampleSource, SourceStats};
+use drilltwin_shared::wire::RunnerOptions;
 
 /// Options of one host run.
 #[derive(Debug, Clone)]
@@ -85,7 +57,7 @@ pub struct HostCmd {
     /// Print the live line.
     pub live: bool,
     /// Flow control towards the kernel.
-    pub flow: crate::live::FlowControl,
+    pub flow: crate::link::host_end::FlowControl,
 }
 
 /// The result of one host run.
@@ -103,8 +75,9 @@ pub struct HostSummary {
     pub losses: Vec<Duration>,
     /// The recording failed (disk full, …): the message. Records before it stay readable.
     pub record_error: Option<String>,
-    /// Faults injected by a [`crate::faults::FaultySource`], if the source was wrapped in one.
-    pub faults: Option<crate::faults::FaultStats>,
+    /// Faults injected between the source and the host loop, if the caller wrapped the source in
+    /// the testing aid [`crate::source::faulty::FaultySource`] (it sets this after the run).
+    pub faults: Option<InjectedStats>,
 }
 
 impl HostSummary {
@@ -315,7 +288,7 @@ impl HostHandler for Out<'_> {
                     "{nl}connected to kernel {kernel_instance:016x} (interpolation {:?}, publish every {} steps)",
                     runner.interpolation, runner.publish_every
                 );
-                self.rec.borrow_mut().open(Some(runner_options(runner)));
+                self.rec.borrow_mut().open(Some(*runner));
             }
             HostEvent::KernelLost { silent_for } => {
                 self.kernel = "LOST";
@@ -352,7 +325,7 @@ impl HostHandler for Out<'_> {
                     t_s: t,
                     code: EV_RECONNECTED,
                 });
-                let opts = runner_options(runner);
+                let opts = *runner;
                 if rec.runner != Some(opts) {
                     eprintln!(
                         "{nl}warning: this kernel runs with other options than the recording's header: {opts:?}"
@@ -430,7 +403,7 @@ pub fn run(
         seq: 0,
     };
     let t0 = Instant::now();
-    let result = crate::live::run_host_source(&opts, &mut src, &mut out, stop);
+    let result = crate::link::host_end::run_host_source(&opts, &mut src, &mut out, stop);
     let wall_s = t0.elapsed().as_secs_f64();
     let source_stats = src.inner.stats();
     if let Ok(r) = &result
@@ -465,6 +438,6 @@ pub fn run(
         recorded: rec.records,
         losses,
         record_error: rec.error.clone(),
-        faults: src.inner.faults(),
+        faults: None,
     })
 }

@@ -1,4 +1,4 @@
-//! `drilltwin kernel`: the kernel-runner process — [`crate::runner::run_kernel`] with the real
+//! `drilltwin kernel`: the kernel-runner process — [`crate::link::kernel_end::run_kernel`] with the real
 //! twin ([`AnyTwin`]) as its [`Stepper`].
 //!
 //! Each host session's configuration blob is postcard-decoded into a
@@ -14,71 +14,14 @@
 use std::sync::atomic::AtomicBool;
 
 use anyhow::Context;
+use drilltwin_shared::Config;
 use drilltwin_shared::config::fnv1a64;
-use drilltwin_shared::{Config, Estimate, SurfaceInput};
 
-use crate::ipc::{self, IpcOptions, WaitStrategy};
-use crate::runner::{Interpolation, KernelOptions, KernelReport, Stepper, run_kernel};
-use crate::twin_any::{AnyTwin, TWIN_STACK_BYTES};
-
-/// The real twin as a runner [`Stepper`].
-#[derive(Debug)]
-pub struct TwinStepper {
-    twin: AnyTwin,
-    every: u32,
-}
-
-impl TwinStepper {
-    /// Build the twin for `cfg` (validated first). Call on a big-stack thread.
-    pub fn new(cfg: &Config) -> Result<Self, String> {
-        cfg.validate().map_err(|e| e.to_string())?;
-        let twin = AnyTwin::new(cfg).map_err(|e| e.to_string())?;
-        let every = publish_every(cfg);
-        Ok(Self { twin, every })
-    }
-
-    /// The twin.
-    pub fn twin(&self) -> &AnyTwin {
-        &self.twin
-    }
-}
-
-/// Publish interval in steps for `cfg`: `round(1 / (sim.output_hz · sim.dt_s))`, at least 1.
-pub fn publish_every(cfg: &Config) -> u32 {
-    let k = (1.0 / (cfg.sim.output_hz * cfg.sim.dt_s)).round();
-    if k.is_finite() && k >= 1.0 {
-        k.min(f64::from(u32::MAX)) as u32
-    } else {
-        1
-    }
-}
-
-impl Stepper for TwinStepper {
-    fn dt_s(&self) -> f64 {
-        self.twin.dt()
-    }
-    fn step(&mut self, input: &SurfaceInput) -> Estimate {
-        self.twin.step(input)
-    }
-    fn publish_every(&self) -> Option<u32> {
-        Some(self.every)
-    }
-}
-
-/// Decode a host's configuration blob.
-pub fn decode_config(blob: &[u8]) -> Result<Config, String> {
-    postcard::from_bytes::<Config>(blob).map_err(|e| format!("cannot decode configuration: {e}"))
-}
-
-/// Encode a configuration as the wire blob.
-pub fn encode_config(cfg: &Config) -> anyhow::Result<Vec<u8>> {
-    let mut buf = vec![0u8; drilltwin_shared::config::CONFIG_BLOB_MAX];
-    let n = postcard::to_slice(cfg, &mut buf)
-        .context("configuration does not fit the wire blob")?
-        .len();
-    buf.truncate(n);
-    Ok(buf)
-}
+use crate::link::kernel_end::{KernelOptions, KernelReport, RunnerError, run_kernel};
+use crate::link::stepper::{Stepper, TwinStepper, decode_config};
+use crate::link::transport::{self as ipc, IpcOptions, WaitStrategy};
+use crate::twin_any::TWIN_STACK_BYTES;
+use drilltwin_shared::Interpolation;
 
 /// Options of `drilltwin kernel`.
 #[derive(Debug, Clone)]
@@ -127,9 +70,9 @@ pub fn run(cmd: &KernelCmd, stop: &'static AtomicBool) -> anyhow::Result<KernelR
                 let st = TwinStepper::new(&cfg)?;
                 log::info!(
                     "twin: {} elements, dt {} s, publish every {} steps",
-                    st.twin.elements(),
-                    st.twin.dt(),
-                    st.every
+                    st.twin().elements(),
+                    st.twin().dt(),
+                    st.publish_every().unwrap_or(1)
                 );
                 Ok(Box::new(st))
             };
@@ -138,7 +81,7 @@ pub fn run(cmd: &KernelCmd, stop: &'static AtomicBool) -> anyhow::Result<KernelR
             let warnings = realtime_at_start(cpu, fifo);
             let mut r = run_kernel(&opts, &mut factory, stop)?;
             r.realtime_warnings = warnings;
-            Ok::<_, crate::runner::RunnerError>(r)
+            Ok::<_, RunnerError>(r)
         })
         .context("cannot start the kernel thread")?;
     let report = handle

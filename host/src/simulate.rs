@@ -78,7 +78,7 @@ pub struct SimulateOptions {
 }
 
 /// The surface data of `simulate --estimate`: a truth twin of the same BHA with hidden
-/// parameters drawn from `seed` ([`crate::synth::Hidden::draw`]), sampled with sensor noise at
+/// parameters drawn from `seed` ([`crate::source::synth::Hidden::draw`]), sampled with sensor noise at
 /// `rate_hz`, fed to the twin through the runner's resampler. The twin corrects itself from the
 /// measured torque and hook load if `estimator.enabled` (the open-loop baseline otherwise).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -101,23 +101,23 @@ pub fn run_bha_with(
     bha: Bha,
     bar: &ProgressBar,
     estimate: Option<EstimateInput>,
-) -> anyhow::Result<(BhaRun, Vec<crate::synth::Truth>)> {
+) -> anyhow::Result<(BhaRun, Vec<crate::source::synth::Truth>)> {
     let mut twin = AnyTwin::new(cfg).map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut truth = Vec::new();
     let mut feed = match estimate {
         Some(x) => {
-            let so = crate::synth::SynthOptions {
+            let so = crate::source::synth::SynthOptions {
                 rate_hz: x.rate_hz,
                 duration_s: cfg.sim.duration_s,
                 seed: x.seed,
                 perturb: 0.0,
-                hidden: Some(crate::synth::Hidden::draw(x.seed)),
+                hidden: Some(crate::source::synth::Hidden::draw(x.seed)),
             };
-            let mut stream = crate::synth::SynthStream::new(cfg, &so)?;
-            let mut r = crate::runner::Resampler::new(
+            let mut stream = crate::source::synth::SynthStream::new(cfg, &so)?;
+            let mut r = crate::resample::Resampler::new(
                 twin.dt(),
-                crate::runner::Interpolation::Linear,
-                crate::runner::DEFAULT_MAX_GAP_S,
+                drilltwin_shared::Interpolation::Linear,
+                crate::resample::DEFAULT_MAX_GAP_S,
             );
             let mut pending = std::collections::VecDeque::new();
             let mut buf = Vec::new();

@@ -17,4 +17,6 @@ pub mod units;
 pub mod wire;
 
 pub use config::{Config, ConfigError};
-pub use wire::{Channels, Estimate, EstimatorFlags, Health, SurfaceInput, SurfaceSample};
+pub use wire::{
+    Channels, Estimate, EstimatorFlags, Health, Interpolation, SurfaceInput, SurfaceSample,
+};

@@ -484,7 +484,7 @@ pub struct Heartbeat {
     pub max_gap_s_bits: u64,
     /// Runner: publish interval in steps of the session. Host: 0.
     pub publish_every: u32,
-    /// Runner: between-sample input, one of [`interp_code`]. Host: 0.
+    /// Runner: between-sample input, an [`Interpolation::code`]. Host: 0 (unknown).
     pub interp: u32,
     /// One of [`peer_state`].
     pub state: u32,
@@ -492,14 +492,78 @@ pub struct Heartbeat {
     pub role: u32,
 }
 
-/// The runner's between-sample input in a [`Heartbeat`].
-pub mod interp_code {
-    /// Unknown (host heartbeats).
-    pub const UNKNOWN: u32 = 0;
-    /// Zero-order hold.
-    pub const HOLD: u32 = 1;
-    /// Linear.
-    pub const LINEAR: u32 = 2;
+/// How the kernel runner forms the input of a step between two samples (`--interp`). On the
+/// wire as its [`Interpolation::code`]: a [`Heartbeat`]'s `interp` and a recording's header
+/// byte (0 there means unknown).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[repr(u8)]
+pub enum Interpolation {
+    /// Zero-order hold of the previous sample.
+    Hold = 1,
+    /// Linear between the previous and the newest sample.
+    #[default]
+    Linear = 2,
+}
+
+impl Interpolation {
+    /// Every variant, in the order of the command line's choices.
+    pub const ALL: [Interpolation; 2] = [Interpolation::Linear, Interpolation::Hold];
+
+    /// The wire code (1 hold, 2 linear).
+    pub const fn code(self) -> u8 {
+        self as u8
+    }
+
+    /// The variant of a wire code; `None` for 0 (unknown) or any other value.
+    pub const fn from_code(code: u32) -> Option<Self> {
+        match code {
+            1 => Some(Interpolation::Hold),
+            2 => Some(Interpolation::Linear),
+            _ => None,
+        }
+    }
+
+    /// The command-line name (`hold`, `linear`).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Interpolation::Hold => "hold",
+            Interpolation::Linear => "linear",
+        }
+    }
+
+    /// The variant of a command-line name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|i| i.name() == name)
+    }
+}
+
+/// The kernel runner options that, with the configuration, determine the estimates: what a
+/// runner reports in its [`Heartbeat`] and what a recording's header keeps, so that a replay
+/// reproduces the run without being told.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RunnerOptions {
+    /// Between-sample input (`None`: unknown).
+    pub interpolation: Option<Interpolation>,
+    /// Publish interval of the session, steps.
+    pub publish_every: u32,
+    /// Gap that re-anchors the grid, s, as `f64::to_bits`.
+    pub max_gap_s_bits: u64,
+}
+
+impl RunnerOptions {
+    /// From a runner heartbeat.
+    pub fn from_heartbeat(hb: &Heartbeat) -> Self {
+        Self {
+            interpolation: Interpolation::from_code(hb.interp),
+            publish_every: hb.publish_every,
+            max_gap_s_bits: hb.max_gap_s_bits,
+        }
+    }
+
+    /// The gap that re-anchors the grid, s.
+    pub fn max_gap_s(&self) -> f64 {
+        f64::from_bits(self.max_gap_s_bits)
+    }
 }
 
 /// Host → runner: the configuration, once per session, as a postcard blob.
@@ -584,6 +648,21 @@ mod tests {
         assert_eq!(at("stuck"), 1.0);
         assert_eq!(at("estimator"), f64::from(EstimatorFlags::SATURATED));
         assert_eq!(f[..ESTIMATE_F64_FIELDS], e.f64_fields());
+    }
+
+    #[test]
+    fn interpolation_codes_and_names() {
+        for i in Interpolation::ALL {
+            assert_eq!(Interpolation::from_code(u32::from(i.code())), Some(i));
+            assert_eq!(Interpolation::from_name(i.name()), Some(i));
+        }
+        assert_eq!(
+            (Interpolation::Hold.code(), Interpolation::Linear.code()),
+            (1, 2)
+        );
+        assert_eq!(Interpolation::from_code(0), None);
+        assert_eq!(Interpolation::from_code(3), None);
+        assert_eq!(Interpolation::from_name("cubic"), None);
     }
 
     #[test]

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 
 use super::Row;
-use crate::synth::{TRUTH_COLUMNS, Truth};
+use crate::source::synth::{TRUTH_COLUMNS, Truth};
 
 /// Estimate rows as CSV: the header ([`Row::COLUMNS`]) at once, then one row per estimate.
 pub struct EstimateCsv<W: Write> {

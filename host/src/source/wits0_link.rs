@@ -1,22 +1,9 @@
-//! Input sources of `drilltwin host`: where surface samples come from, and how fast.
-//!
-//! | `--input` | source |
-//! |---|---|
-//! | `FILE.csv` (any path) | a CSV file ([`crate::ingest::csv`]), replayed per `--pace` |
-//! | `wits0:tcp://HOST:PORT` | WITS0 from a TCP server (we connect) |
-//! | `wits0:listen://ADDR:PORT` | WITS0 from the first client that connects to us |
-//! | `wits0:-` | WITS0 on stdin |
-//!
-//! Every source is a non-blocking [`SampleSource`]: a paced file says when its next sample is
-//! due; a WITS0 stream is read by a thread (blocking reads) and handed over through a bounded
-//! channel, so a slow kernel back-pressures the socket rather than growing memory.
+//! A WITS0 stream as a source: TCP (connect or listen) or stdin, read by a thread (blocking
+//! reads) and handed over through a bounded channel ([`Wits0Source`]).
 //!
 //! WITS0 frames carry no usable time (DATE/TIME items are not decoded), so they are stamped
 //! either on a nominal grid `k / rate` (`--rate-hz`, deterministic) or by the receive clock.
 //! Frames are partial updates: each is merged into the held surface state.
-//!
-//! Before anything is sent, samples with a non-finite or backwards time are rejected here and
-//! counted with their reason ([`SourceStats`]), so the kernel never has to.
 //!
 //! # Pason handshake / keep-alive
 //! A Pason EDR (DOCU225) sends WITS0 only once the peer has sent it a valid packet, and keeps
@@ -30,7 +17,6 @@
 
 use std::io::Read;
 use std::net::{TcpListener, TcpStream};
-use std::path::PathBuf;
 use std::sync::mpsc::{Receiver, TryRecvError, sync_channel};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -38,253 +24,9 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use drilltwin_shared::SurfaceSample;
 
-use crate::ingest::csv::{CsvOptions, CsvSurfaceReader};
+use super::{CountedSource, Pull, SampleSource, SourceSpec, SourceStats, TimeGate};
 use crate::ingest::invalid_sample;
 use crate::ingest::wits0::{Wits0Config, Wits0Reader};
-use crate::live::{Pull, SampleSource};
-
-/// Where samples come from (`--input`).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum SourceSpec {
-    /// A CSV file.
-    Csv(PathBuf),
-    /// WITS0 client: connect to `HOST:PORT`.
-    Wits0Tcp(String),
-    /// WITS0 server: listen on `ADDR:PORT`, read the first client.
-    Wits0Listen(String),
-    /// WITS0 on stdin.
-    Wits0Stdin,
-}
-
-impl std::str::FromStr for SourceSpec {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        if let Some(rest) = s.strip_prefix("wits0:") {
-            if rest == "-" {
-                return Ok(SourceSpec::Wits0Stdin);
-            }
-            if let Some(a) = rest.strip_prefix("tcp://") {
-                return Ok(SourceSpec::Wits0Tcp(a.to_string()));
-            }
-            if let Some(a) = rest.strip_prefix("listen://") {
-                return Ok(SourceSpec::Wits0Listen(a.to_string()));
-            }
-            return Err(format!(
-                "unknown WITS0 source {s:?}: use wits0:tcp://HOST:PORT, wits0:listen://ADDR:PORT or wits0:-"
-            ));
-        }
-        Ok(SourceSpec::Csv(PathBuf::from(s)))
-    }
-}
-
-/// How fast a file is replayed (`--pace`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Pace {
-    /// At rig pace (sample times in real time).
-    Rig,
-    /// `N` times rig pace.
-    Factor(f64),
-    /// As fast as the kernel consumes.
-    Max,
-}
-
-impl std::str::FromStr for Pace {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "rig" => Ok(Pace::Rig),
-            "max" => Ok(Pace::Max),
-            _ => s
-                .strip_prefix('x')
-                .and_then(|n| n.parse::<f64>().ok())
-                .filter(|n| n.is_finite() && *n > 0.0)
-                .map(Pace::Factor)
-                .ok_or_else(|| format!("bad pace {s:?}: use rig, xN (e.g. x10) or max")),
-        }
-    }
-}
-
-/// Counts of a source.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct SourceStats {
-    /// Rows / frames read.
-    pub read: u64,
-    /// Rows / frames that could not be used (unparseable, no time, discarded frames).
-    pub rejected_parse: u64,
-    /// Samples with a non-finite time stamp.
-    pub rejected_nonfinite_time: u64,
-    /// Samples whose time went backwards.
-    pub rejected_backwards_time: u64,
-    /// Samples handed to the host loop.
-    pub passed: u64,
-}
-
-impl SourceStats {
-    /// Every rejection.
-    pub fn rejected(&self) -> u64 {
-        self.rejected_parse + self.rejected_nonfinite_time + self.rejected_backwards_time
-    }
-}
-
-/// A [`SampleSource`] with counters.
-pub trait CountedSource: SampleSource {
-    /// Counters so far.
-    fn stats(&self) -> SourceStats;
-    /// Faults injected, if this is a [`crate::faults::FaultySource`].
-    fn faults(&self) -> Option<crate::faults::FaultStats> {
-        None
-    }
-}
-
-impl<T: SampleSource + ?Sized> SampleSource for Box<T> {
-    fn pull(&mut self) -> Pull {
-        (**self).pull()
-    }
-}
-
-impl<T: CountedSource + ?Sized> CountedSource for Box<T> {
-    fn stats(&self) -> SourceStats {
-        (**self).stats()
-    }
-    fn faults(&self) -> Option<crate::faults::FaultStats> {
-        (**self).faults()
-    }
-}
-
-/// Rejects samples with a non-finite or backwards time (counting them).
-#[derive(Debug, Default, Clone)]
-struct TimeGate {
-    last: Option<f64>,
-}
-
-impl TimeGate {
-    fn admit(&mut self, t: f64, st: &mut SourceStats) -> bool {
-        if !t.is_finite() {
-            st.rejected_nonfinite_time += 1;
-            return false;
-        }
-        if self.last.is_some_and(|l| t < l) {
-            st.rejected_backwards_time += 1;
-            return false;
-        }
-        self.last = Some(t);
-        st.passed += 1;
-        true
-    }
-}
-
-/// Any iterator of samples, paced on its sample times.
-pub struct PacedSource<I> {
-    inner: I,
-    pace: Pace,
-    next: Option<SurfaceSample>,
-    origin: Option<(f64, Instant)>,
-    gate: TimeGate,
-    stats: SourceStats,
-    parse_rejects: Box<dyn Fn() -> u64>,
-    done: bool,
-}
-
-impl<I: Iterator<Item = SurfaceSample>> PacedSource<I> {
-    /// Pace `inner`; `parse_rejects` reports how many rows the iterator skipped so far.
-    pub fn new(inner: I, pace: Pace, parse_rejects: Box<dyn Fn() -> u64>) -> Self {
-        Self {
-            inner,
-            pace,
-            next: None,
-            origin: None,
-            gate: TimeGate::default(),
-            stats: SourceStats::default(),
-            parse_rejects,
-            done: false,
-        }
-    }
-}
-
-impl<I: Iterator<Item = SurfaceSample>> SampleSource for PacedSource<I> {
-    fn pull(&mut self) -> Pull {
-        loop {
-            if self.next.is_none() {
-                if self.done {
-                    return Pull::Done;
-                }
-                match self.inner.next() {
-                    Some(s) => {
-                        self.stats.read += 1;
-                        if self.gate.admit(s.source_time_s, &mut self.stats) {
-                            self.next = Some(s);
-                        }
-                        continue;
-                    }
-                    None => {
-                        self.done = true;
-                        return Pull::Done;
-                    }
-                }
-            }
-            let s = self.next.expect("checked above");
-            let speed = match self.pace {
-                Pace::Max => None,
-                Pace::Rig => Some(1.0),
-                Pace::Factor(f) => Some(f),
-            };
-            if let Some(f) = speed {
-                let (t0, w0) = *self.origin.get_or_insert((s.source_time_s, Instant::now()));
-                let due = w0 + Duration::from_secs_f64(((s.source_time_s - t0) / f).max(0.0));
-                if Instant::now() < due {
-                    return Pull::Pending(Some(due));
-                }
-            }
-            self.next = None;
-            return Pull::Sample(s);
-        }
-    }
-}
-
-impl<I: Iterator<Item = SurfaceSample>> CountedSource for PacedSource<I> {
-    fn stats(&self) -> SourceStats {
-        SourceStats {
-            rejected_parse: (self.parse_rejects)(),
-            read: self.stats.read + (self.parse_rejects)(),
-            ..self.stats
-        }
-    }
-}
-
-/// A CSV file source.
-pub fn csv_source(path: &std::path::Path, pace: Pace) -> anyhow::Result<Box<dyn CountedSource>> {
-    let reader = CsvSurfaceReader::from_path(path, CsvOptions::default())
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    let skipped = Arc::new(Mutex::new(0u64));
-    let sk = skipped.clone();
-    struct It<R: Read> {
-        r: CsvSurfaceReader<R>,
-        skipped: Arc<Mutex<u64>>,
-    }
-    impl<R: Read> Iterator for It<R> {
-        type Item = SurfaceSample;
-        fn next(&mut self) -> Option<SurfaceSample> {
-            let item = self.r.next();
-            if let Ok(mut g) = self.skipped.lock() {
-                *g = self.r.stats().rows_skipped;
-            }
-            match item {
-                Some(Ok(s)) => Some(s),
-                Some(Err(e)) => {
-                    log::warn!("CSV input ends: {e}");
-                    None
-                }
-                None => None,
-            }
-        }
-    }
-    let it = It { r: reader, skipped };
-    Ok(Box::new(PacedSource::new(
-        it,
-        pace,
-        Box::new(move || sk.lock().map(|g| *g).unwrap_or(0)),
-    )))
-}
 
 /// The Pason handshake / keep-alive frame.
 pub const KEEPALIVE_FRAME: &[u8] = b"&&\r\n0111-9999\r\n!!\r\n";
@@ -463,40 +205,9 @@ pub fn wits0_source(
     })
 }
 
-/// Open the source named by `spec`.
-pub fn open(
-    spec: &SourceSpec,
-    pace: Pace,
-    rate_hz: Option<f64>,
-    link: Wits0Link,
-) -> anyhow::Result<Box<dyn CountedSource>> {
-    match spec {
-        SourceSpec::Csv(p) => csv_source(p, pace),
-        _ => Ok(Box::new(wits0_source(spec, rate_hz, link)?)),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn specs_and_paces_parse() {
-        assert_eq!("wits0:-".parse(), Ok(SourceSpec::Wits0Stdin));
-        assert_eq!(
-            "wits0:tcp://h:1".parse(),
-            Ok(SourceSpec::Wits0Tcp("h:1".into()))
-        );
-        assert_eq!(
-            "wits0:listen://0.0.0.0:5".parse(),
-            Ok(SourceSpec::Wits0Listen("0.0.0.0:5".into()))
-        );
-        assert!("wits0:udp://x".parse::<SourceSpec>().is_err());
-        assert_eq!("a.csv".parse(), Ok(SourceSpec::Csv("a.csv".into())));
-        assert_eq!("x2.5".parse(), Ok(Pace::Factor(2.5)));
-        assert_eq!("rig".parse(), Ok(Pace::Rig));
-        assert!("x0".parse::<Pace>().is_err());
-    }
 
     /// A local "EDR": accepts the host's connection, records what the host writes, and sends
     /// WITS0 frames only after the first handshake arrived (as a Pason EDR does).
@@ -589,31 +300,5 @@ mod tests {
             Wits0Link::default().keepalive,
             Some(Duration::from_secs(30))
         );
-    }
-
-    #[test]
-    fn bad_times_are_rejected_and_pacing_waits() {
-        let mk = |t: f64| SurfaceSample {
-            source_time_s: t,
-            ..SurfaceSample::default()
-        };
-        let v = vec![mk(0.0), mk(f64::NAN), mk(0.05), mk(0.01), mk(0.1)];
-        let mut p = PacedSource::new(v.into_iter(), Pace::Factor(1.0), Box::new(|| 0));
-        let t0 = Instant::now();
-        let mut got = Vec::new();
-        loop {
-            match p.pull() {
-                Pull::Sample(s) => got.push(s.source_time_s),
-                Pull::Pending(Some(d)) => {
-                    std::thread::sleep(d.saturating_duration_since(Instant::now()))
-                }
-                Pull::Pending(None) => {}
-                Pull::Done => break,
-            }
-        }
-        assert_eq!(got, [0.0, 0.05, 0.1]);
-        assert!(t0.elapsed() >= Duration::from_millis(100));
-        let st = p.stats();
-        assert_eq!((st.read, st.passed, st.rejected()), (5, 3, 2));
     }
 }

@@ -1,5 +1,5 @@
-//! `drilltwin replay` and `drilltwin export`: re-run a recording and compare, or export its
-//! estimates as CSV.
+//! `drilltwin replay`: re-run a recording and compare every field of every estimate
+//! ([`compare`], `Estimate::FIELD_NAMES`).
 //!
 //! Replay feeds the recorded inputs (the samples exactly as the host sent them) through a
 //! kernel — a child process over iceoryx2 (default), or in-process with the same
@@ -21,50 +21,13 @@ use anyhow::Context;
 use drilltwin_shared::config::fnv1a64;
 use drilltwin_shared::{Estimate, SurfaceInput, SurfaceSample};
 
-use crate::host_cmd::{EV_RECONNECTED, EV_RUNNER_CHANGED, tool_version};
-use crate::kernel_cmd::{TwinStepper, decode_config};
-use crate::live::{HostOptions, run_host};
-use crate::record::{Header, Record, RecordReader};
-use crate::run_cmd::{KernelSupervisor, unique_instance};
-use crate::runner::{DEFAULT_MAX_GAP_S, Interpolation, Resampler, Stepper};
+use super::{EV_RECONNECTED, EV_RUNNER_CHANGED, Header, read, tool_version};
+use crate::link::host_end::{HostOptions, run_host};
+use crate::link::stepper::{Stepper, TwinStepper, decode_config};
+use crate::link::supervisor::{KernelSupervisor, unique_instance};
+use crate::resample::{DEFAULT_MAX_GAP_S, Resampler};
 use crate::twin_any::TWIN_STACK_BYTES;
-
-/// A recording, read whole.
-#[derive(Debug, Clone)]
-pub struct Recording {
-    /// Header.
-    pub header: Header,
-    /// Inputs, in order.
-    pub inputs: Vec<SurfaceSample>,
-    /// Estimates, in order.
-    pub estimates: Vec<Estimate>,
-    /// Events `(t_s, code)`.
-    pub events: Vec<(f64, u32)>,
-    /// Problems met (corrupt records, torn tail).
-    pub problems: Vec<String>,
-}
-
-/// Read a whole recording (damaged records are skipped and listed in `problems`).
-pub fn read(path: &Path) -> anyhow::Result<Recording> {
-    let r = RecordReader::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let header = r.header().clone();
-    let mut rec = Recording {
-        header,
-        inputs: Vec::new(),
-        estimates: Vec::new(),
-        events: Vec::new(),
-        problems: Vec::new(),
-    };
-    for item in r {
-        match item {
-            Ok(Record::Input(s)) => rec.inputs.push(s),
-            Ok(Record::Estimate(e)) => rec.estimates.push(e),
-            Ok(Record::Event { t_s, code }) => rec.events.push((t_s, code)),
-            Err(e) => rec.problems.push(e.to_string()),
-        }
-    }
-    Ok(rec)
-}
+use drilltwin_shared::Interpolation;
 
 /// Run `inputs` in-process exactly as the runner would: [`Resampler`] on the twin's dt, one
 /// step per grid point, an estimate every `publish_every` steps (the config's unless given).
@@ -116,10 +79,7 @@ pub fn run_via_kernel(
         "--instance".to_string(),
         instance.clone(),
         "--interp".into(),
-        match interp {
-            Interpolation::Hold => "hold".into(),
-            Interpolation::Linear => "linear".into(),
-        },
+        interp.name().into(),
     ];
     if let Some(k) = publish_every {
         args.extend(["--publish-every".into(), k.to_string()]);
@@ -247,11 +207,7 @@ pub fn replay_options(
     publish_every: Option<u32>,
     caveats: &mut Vec<String>,
 ) -> (Interpolation, Option<u32>) {
-    let rec_interp = header.runner.and_then(|r| match u32::from(r.interp) {
-        drilltwin_shared::wire::interp_code::HOLD => Some(Interpolation::Hold),
-        drilltwin_shared::wire::interp_code::LINEAR => Some(Interpolation::Linear),
-        _ => None,
-    });
+    let rec_interp = header.runner.and_then(|r| r.interpolation);
     let rec_every = header.runner.map(|r| r.publish_every).filter(|&k| k >= 1);
     if let (Some(a), Some(b)) = (interp, rec_interp)
         && a != b
@@ -327,20 +283,6 @@ pub fn replay(
         caveats,
         inputs: rec.inputs.len(),
     })
-}
-
-/// `drilltwin export REC --csv`: the estimates as CSV ([`crate::output::Row::COLUMNS`]).
-pub fn export(path: &Path, out: Option<&Path>) -> anyhow::Result<crate::record::ExportSummary> {
-    let r = RecordReader::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let s = match out {
-        Some(p) => {
-            let f = std::fs::File::create(p)
-                .with_context(|| format!("cannot create {}", p.display()))?;
-            crate::record::export_csv(r, std::io::BufWriter::new(f))?
-        }
-        None => crate::record::export_csv(r, std::io::stdout().lock())?,
-    };
-    Ok(s)
 }
 
 #[cfg(test)]

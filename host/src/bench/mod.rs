@@ -13,7 +13,7 @@
 //!   by side, with the node-iteration / direct ratio, so the cost of the paper's iteration is
 //!   always shown against the exact solve of the same system.
 //! * [`run_ipc_bench`] (`drilltwin bench ipc`) measures host → runner → host round trips with
-//!   [`live::measure_round_trip`] for each wait strategy, and the sustained ping-pong rate.
+//!   [`ipc::measure_round_trip`] for each wait strategy, and the sustained ping-pong rate.
 //!
 //! Heap allocations in the timed loop are counted by [`CountingAlloc`] when the binary installs
 //! it as its `#[global_allocator]` (the `drilltwin` binary does); otherwise they are reported as
@@ -33,9 +33,10 @@ use drilltwin_shared::units::{kn_to_n, rpm_to_rad_s};
 use drilltwin_shared::{Health, SurfaceInput};
 use serde::Serialize;
 
+pub mod ipc;
+
 use crate::config_file::{self, ConfigFileError};
-use crate::ipc::WaitStrategy;
-use crate::live;
+use crate::link::transport::WaitStrategy;
 use crate::twin_any::{AnyTwin, TWIN_STACK_BYTES};
 
 // -------------------------------------------------------------------------------------------
@@ -259,7 +260,7 @@ impl StepNs {
     pub fn from_samples(v: &mut [u32]) -> Self {
         v.sort_unstable();
         let n = v.len();
-        let at = |q: f64| crate::live::percentile(v, q);
+        let at = |q: f64| ipc::percentile(v, q);
         let sum: u64 = v.iter().map(|&x| u64::from(x)).sum();
         Self {
             min: v.first().map_or(0, |&x| u64::from(x)),
@@ -959,10 +960,10 @@ pub fn run_ipc_bench(args: &BenchIpcArgs) -> anyhow::Result<IpcBenchReport> {
         ),
     ] {
         let t = Instant::now();
-        live::measure_round_trip(short, w)?;
+        ipc::measure_round_trip(short, w)?;
         let t_short = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let s = live::measure_round_trip(args.samples, w)?;
+        let s = ipc::measure_round_trip(args.samples, w)?;
         let t_long = t.elapsed().as_secs_f64();
         let extra = args.samples.saturating_sub(short) as f64;
         let samples_per_s = if t_long > t_short && extra > 0.0 {

@@ -1,5 +1,5 @@
-//! iceoryx2 plumbing shared by the kernel runner ([`crate::runner`]) and the host loop
-//! ([`crate::live`]): service names, the per-instance iceoryx2 prefix, node and port builders,
+//! The transport of the link: iceoryx2 plumbing shared by the kernel end ([`super::kernel_end`])
+//! and the host end ([`super::host_end`]): service names, the per-instance iceoryx2 prefix, node and port builders,
 //! wait strategies, liveness clock, stale-resource cleanup and signal handling.
 //!
 //! # Services (all inside one iceoryx2 prefix per instance)
@@ -7,7 +7,7 @@
 //! | service | pattern | direction | payload | notes |
 //! |---|---|---|---|---|
 //! | [`SVC_SAMPLES`] | pub/sub | host → runner | [`SurfaceSample`] | buffer [`SAMPLE_BUFFER`], back-pressured by the host |
-//! | [`SVC_CONFIG`] | pub/sub | host → runner | [`ConfigMsg`] | history 1: a late runner still gets it (possibly stale: a new session counts from the host's next heartbeat, see [`crate::runner`]) |
+//! | [`SVC_CONFIG`] | pub/sub | host → runner | [`ConfigMsg`] | history 1: a late runner still gets it (possibly stale: a new session counts from the host's next heartbeat, see [`super::kernel_end`]) |
 //! | [`SVC_HOST_HEARTBEAT`] | pub/sub | host → runner | [`Heartbeat`] | liveness + host state |
 //! | [`SVC_ESTIMATES`] | pub/sub | runner → host | [`EstimateMsg`] | buffer [`ESTIMATE_BUFFER`], seq-checked by the host |
 //! | [`SVC_KERNEL_HEARTBEAT`] | pub/sub | runner → host | [`Heartbeat`] | liveness + input acknowledgement |
@@ -65,10 +65,10 @@ pub const SVC_WAKE_KERNEL: &str = "drilltwin/wake_kernel";
 pub const SVC_WAKE_HOST: &str = "drilltwin/wake_host";
 
 /// Capacity of the runner's sample buffer. The host's credit window is clamped to it, so the
-/// buffer can never overflow under [`crate::live::FlowControl::Credit`].
+/// buffer can never overflow under [`super::host_end::FlowControl::Credit`].
 pub const SAMPLE_BUFFER: usize = 256;
 /// Capacity of the host's estimate buffer. Lossless as long as the runner cannot get more than
-/// this many estimates ahead of the host (see [`crate::live`] for the bound).
+/// this many estimates ahead of the host (see [`super::host_end`] for the bound).
 pub const ESTIMATE_BUFFER: usize = 2048;
 /// Heartbeat buffer (only the newest heartbeat matters; older ones may be overwritten).
 const HEARTBEAT_BUFFER: usize = 8;
@@ -661,7 +661,7 @@ extern "C" fn on_stop_signal(_sig: libc::c_int) {
 }
 
 /// Install SIGINT and SIGTERM handlers that set (and only set) the returned flag, for
-/// [`crate::runner::run_kernel`] / [`crate::live::run_host`]. Both loops check the flag at least
+/// [`super::kernel_end::run_kernel`] / [`super::host_end::run_host`]. Both loops check the flag at least
 /// every heartbeat period, so Ctrl-C and SIGTERM end them cleanly.
 pub fn install_stop_signal_handler() -> Result<&'static AtomicBool, IpcError> {
     for sig in [libc::SIGINT, libc::SIGTERM] {

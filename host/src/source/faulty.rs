@@ -5,9 +5,10 @@
 //! `drilltwin host` with it (hidden option `--inject-faults SPEC`); it is not meant for
 //! production feeds.
 //!
-//! Every fault is counted ([`FaultStats`]), so a test can close the books: samples pulled from
+//! A pure wrapper: the [`CountedSource`] trait knows nothing about it. Every fault is counted
+//! ([`InjectedStats`], [`FaultySource::fault_stats`]), so a test can close the books: samples pulled from
 //! the wrapped source `- dropped + duplicated == passed` (handed to the host loop), and what the
-//! host sends is accounted for by the kernel ([`crate::live::HostReport::unaccounted`]).
+//! host sends is accounted for by the kernel ([`crate::link::host_end::HostReport::unaccounted`]).
 //!
 //! `SPEC` is a comma-separated list of `key=value` ([`FaultSpec`]'s fields), e.g.
 //! `seed=7,drop=0.01,dup=0.01,reorder=0.01,late=0.01,late_by=5,stall=0.001,stall_ms=20,value=0.01,nan_time=0.005,backwards=0.005`.
@@ -17,9 +18,8 @@ use std::time::{Duration, Instant};
 
 use drilltwin_shared::SurfaceSample;
 
-use crate::live::{Pull, SampleSource};
+use super::{CountedSource, InjectedStats, Pull, SampleSource, SourceStats};
 use crate::rng::SplitMix64;
-use crate::sources::{CountedSource, SourceStats};
 
 /// Fault rates (probabilities per sample, `0 ..= 1`) and parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -97,57 +97,6 @@ impl std::str::FromStr for FaultSpec {
     }
 }
 
-/// What a [`FaultySource`] did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct FaultStats {
-    /// Samples taken from the wrapped source.
-    pub pulled: u64,
-    /// Samples handed on (to the host loop), duplicates included.
-    pub passed: u64,
-    /// Dropped.
-    pub dropped: u64,
-    /// Delivered twice (the extra copies).
-    pub duplicated: u64,
-    /// Delivered after their successor.
-    pub reordered: u64,
-    /// Delivered `late_by` samples late.
-    pub late: u64,
-    /// Stalls of the feed.
-    pub stalls: u64,
-    /// One channel value corrupted.
-    pub corrupted_value: u64,
-    /// Time stamp set to NaN.
-    pub nan_time: u64,
-    /// Time stamp moved back.
-    pub backwards_time: u64,
-}
-
-impl FaultStats {
-    /// `pulled - dropped + duplicated - passed`: samples still held (0 once the source is done).
-    pub fn held(&self) -> i128 {
-        i128::from(self.pulled) - i128::from(self.dropped) + i128::from(self.duplicated)
-            - i128::from(self.passed)
-    }
-
-    /// One line for the accounting.
-    pub fn line(&self) -> String {
-        format!(
-            "injected faults: pulled {} -> passed {} (drop {}, dup {}, reorder {}, late {}, stall {}, bad value {}, NaN time {}, time back {}, held back {})",
-            self.pulled,
-            self.passed,
-            self.dropped,
-            self.duplicated,
-            self.reordered,
-            self.late,
-            self.stalls,
-            self.corrupted_value,
-            self.nan_time,
-            self.backwards_time,
-            self.held()
-        )
-    }
-}
-
 /// Wraps a source and injects faults (see the module docs).
 pub struct FaultySource<S> {
     inner: S,
@@ -158,7 +107,7 @@ pub struct FaultySource<S> {
     /// Held back: (samples still to pass before release, sample).
     held: Vec<(u32, SurfaceSample)>,
     stall_until: Option<Instant>,
-    stats: FaultStats,
+    stats: InjectedStats,
     done: bool,
 }
 
@@ -172,13 +121,13 @@ impl<S: CountedSource> FaultySource<S> {
             out: VecDeque::new(),
             held: Vec::new(),
             stall_until: None,
-            stats: FaultStats::default(),
+            stats: InjectedStats::default(),
             done: false,
         }
     }
 
     /// Counters so far.
-    pub fn fault_stats(&self) -> FaultStats {
+    pub fn fault_stats(&self) -> InjectedStats {
         self.stats
     }
 
@@ -295,15 +244,12 @@ impl<S: CountedSource> CountedSource for FaultySource<S> {
             ..self.inner.stats()
         }
     }
-    fn faults(&self) -> Option<FaultStats> {
-        Some(self.stats)
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sources::{Pace, PacedSource};
+    use crate::source::{Pace, PacedSource};
 
     fn feed(n: usize) -> PacedSource<std::vec::IntoIter<SurfaceSample>> {
         let v: Vec<SurfaceSample> = (0..n)

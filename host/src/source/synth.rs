@@ -1,4 +1,5 @@
-//! `drilltwin synth`: a synthetic rig stream made by a "truth" twin.
+//! A synthetic rig stream made by a "truth" twin (`drilltwin synth` writes it, `drilltwin run`
+//! streams it through [`SynthSource`]).
 //!
 //! A twin built from the configuration (optionally with perturbed bit–rock and rock parameters,
 //! so the estimating twin does not know the truth exactly) is stepped at its fixed `dt` with the
@@ -27,13 +28,17 @@
 //! hands the samples over a bounded channel; [`write_csv`] / [`write_wits0`] write them with
 //! the ingest writers, so what `synth` writes, `host` reads.
 
+use std::cell::RefCell;
 use std::io::Write;
-use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::rc::Rc;
+use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, sync_channel};
+use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use drilltwin_shared::units::{kn_to_n, n_to_kn, nm_to_knm, rad_s_to_rpm, rpm_to_rad_s};
 use drilltwin_shared::{Channels, Config, Estimate, SurfaceInput, SurfaceSample};
 
+use super::{CountedSource, Pull, SampleSource, SourceStats};
 use crate::ingest::csv::CsvSurfaceWriter;
 use crate::ingest::wits0::{ItemMap, Wits0Writer};
 use crate::rng::Noise;
@@ -372,6 +377,64 @@ pub fn write(
         }
     }
     Ok(SynthSummary { samples: n })
+}
+
+/// The synthetic stream of [`spawn`] as a source for the host loop: every sample it hands on
+/// is counted read and passed, and its truth kept (the truth at sample `k` is `truth()[k]`).
+pub struct SynthSource {
+    rx: Receiver<anyhow::Result<(SurfaceSample, Truth)>>,
+    truth: Rc<RefCell<Vec<Truth>>>,
+    stats: SourceStats,
+    error: Option<anyhow::Error>,
+}
+
+impl SynthSource {
+    /// A source of the stream `rx` (from [`spawn`]).
+    pub fn new(rx: Receiver<anyhow::Result<(SurfaceSample, Truth)>>) -> Self {
+        Self {
+            rx,
+            truth: Rc::new(RefCell::new(Vec::new())),
+            stats: SourceStats::default(),
+            error: None,
+        }
+    }
+
+    /// The truth of every sample handed on so far (shared: it grows while the host runs).
+    pub fn truth(&self) -> Rc<RefCell<Vec<Truth>>> {
+        self.truth.clone()
+    }
+
+    /// The error that ended the stream early, if any.
+    pub fn take_error(&mut self) -> Option<anyhow::Error> {
+        self.error.take()
+    }
+}
+
+impl SampleSource for SynthSource {
+    fn pull(&mut self) -> Pull {
+        match self.rx.try_recv() {
+            Ok(Ok((s, t))) => {
+                self.stats.read += 1;
+                self.stats.passed += 1;
+                self.truth.borrow_mut().push(t);
+                Pull::Sample(s)
+            }
+            Ok(Err(e)) => {
+                self.error = Some(e);
+                Pull::Done
+            }
+            Err(TryRecvError::Empty) => {
+                Pull::Pending(Some(Instant::now() + Duration::from_micros(200)))
+            }
+            Err(TryRecvError::Disconnected) => Pull::Done,
+        }
+    }
+}
+
+impl CountedSource for SynthSource {
+    fn stats(&self) -> SourceStats {
+        self.stats
+    }
 }
 
 #[cfg(test)]

@@ -1,19 +1,8 @@
-//! The kernel-side loop (`drilltwin kernel`): receive the configuration and surface samples over
+//! The kernel end of the link (`drilltwin kernel`): receive the configuration and surface samples over
 //! iceoryx2, step the twin at its fixed `dt` on **rig time**, publish estimates and heartbeats.
 //!
-//! # Rig-time stepping ([`Resampler`])
-//! The twin's clock runs on the grid `t_k = t_0 + k·dt`, anchored at the first sample's source
-//! time stamp. When a sample with time `T_n` arrives, the runner takes every step whose end time
-//! lies in `(T_{n-1}, T_n]`, so the twin always catches up to the newest sample and never runs
-//! ahead of the data (no wall-clock pacing; 1 Hz and 100 Hz feeds use the same `dt`). The input
-//! of a step ending at `t` is, per [`Interpolation`]:
-//! * `Hold`: sample `n-1` (zero-order hold), except that a step ending exactly at `T_n` uses
-//!   sample `n`;
-//! * `Linear`: the straight line between samples `n-1` and `n` for every numeric channel valid in
-//!   both; validity bits and the tool flag are held as above.
-//!
-//! Samples with a non-finite or backwards time stamp are rejected (counted). A forward jump of
-//! more than `max_gap` re-anchors the grid at the new sample instead of stepping through the gap.
+//! Rig time is turned into fixed steps by [`crate::resample::Resampler`] (see there), one per
+//! session, on the stepper's `dt`.
 //!
 //! # Accounting
 //! Each session counts the samples it consumed, the gaps in the received `seq` (`dropped`:
@@ -22,7 +11,7 @@
 //! taken), so every heartbeat satisfies `consumed + rejected + dropped == ack_next_seq -
 //! resend_from` exactly. Every [`EstimateMsg`] carries the running totals including the sample
 //! being stepped, and its `input_seq`; the heartbeat carries `ack_next_seq`, the host's
-//! back-pressure credit (see [`crate::live`]).
+//! back-pressure credit (see [`super::host_end`]).
 //!
 //! # Where a session starts counting
 //! A new session does not trust [`ConfigMsg::first_seq`]: the configuration service keeps the
@@ -41,256 +30,19 @@
 
 use std::collections::HashSet;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use drilltwin_shared::wire::{
-    Channels, ConfigMsg, Estimate, EstimateMsg, Heartbeat, SurfaceInput, SurfaceSample,
-    interp_code, peer_state, role,
+    ConfigMsg, EstimateMsg, Heartbeat, Interpolation, SurfaceInput, SurfaceSample, peer_state, role,
 };
 use thiserror::Error;
 
-use crate::ipc::{
-    self, CleanupReport, Clock, Idler, IpcError, IpcOptions, KernelPorts, WaitStrategy,
+use crate::resample::{DEFAULT_MAX_GAP_S, ResampleStats, Resampler};
+
+use super::stepper::{Stepper, StepperFactory};
+use super::transport::{
+    self as ipc, CleanupReport, Clock, Idler, IpcError, IpcOptions, KernelPorts, WaitStrategy,
 };
-
-/// One fixed step of a twin: the interface between the IPC runner and the physics.
-pub trait Stepper {
-    /// The fixed step, s.
-    fn dt_s(&self) -> f64;
-    /// Advance one step with the surface state at the step's end time.
-    fn step(&mut self, input: &SurfaceInput) -> Estimate;
-    /// The publish interval (in steps) this stepper's configuration asks for, e.g. from
-    /// `sim.output_hz`. `None` (the default): the runner's [`KernelOptions::publish_every`].
-    fn publish_every(&self) -> Option<u32> {
-        None
-    }
-}
-
-/// Builds a fresh [`Stepper`] from a host's configuration blob (a postcard [`drilltwin_shared::Config`]).
-/// Called once per host session; an `Err` rejects the session with that reason.
-pub trait StepperFactory {
-    /// Build a stepper for `cfg_blob`.
-    fn build(&mut self, cfg_blob: &[u8]) -> Result<Box<dyn Stepper>, String>;
-}
-
-impl<F> StepperFactory for F
-where
-    F: FnMut(&[u8]) -> Result<Box<dyn Stepper>, String>,
-{
-    fn build(&mut self, cfg_blob: &[u8]) -> Result<Box<dyn Stepper>, String> {
-        self(cfg_blob)
-    }
-}
-
-/// A deterministic stand-in for the twin: the bit speed follows the surface speed through a
-/// first-order lag `τ`, the bit torque is `μ·WOB`, optionally with a busy-wait per step to
-/// emulate a slow kernel. Used by the tests and by [`crate::live::measure_round_trip`].
-#[derive(Debug, Clone)]
-pub struct LagStepper {
-    dt_s: f64,
-    tau_s: f64,
-    bit_speed_rad_s: f64,
-    steps: u64,
-    work: Duration,
-}
-
-impl LagStepper {
-    /// A lag with time constant `tau_s` at step `dt_s`.
-    pub fn new(dt_s: f64, tau_s: f64) -> Self {
-        Self {
-            dt_s,
-            tau_s,
-            bit_speed_rad_s: 0.0,
-            steps: 0,
-            work: Duration::ZERO,
-        }
-    }
-    /// Busy-wait this long in every step (a slow kernel).
-    pub fn with_work(mut self, work: Duration) -> Self {
-        self.work = work;
-        self
-    }
-}
-
-impl Stepper for LagStepper {
-    fn dt_s(&self) -> f64 {
-        self.dt_s
-    }
-    fn step(&mut self, u: &SurfaceInput) -> Estimate {
-        if !self.work.is_zero() {
-            let t0 = Instant::now();
-            while t0.elapsed() < self.work {
-                std::hint::spin_loop();
-            }
-        }
-        self.steps += 1;
-        let a = self.dt_s / (self.tau_s + self.dt_s);
-        self.bit_speed_rad_s += a * (u.surface_speed_rad_s - self.bit_speed_rad_s);
-        Estimate {
-            time_s: self.steps as f64 * self.dt_s,
-            input_time_s: u.time_s,
-            surface_speed_rad_s: u.surface_speed_rad_s,
-            bit_speed_rad_s: self.bit_speed_rad_s,
-            bit_torque_nm: 0.02 * u.wob_setpoint_n,
-            bit_force_n: u.wob_setpoint_n,
-            surface_torque_nm: u.surface_torque_nm,
-            hook_load_n: u.hook_load_n,
-            stuck: u.tool_on,
-            ..Estimate::default()
-        }
-    }
-}
-
-/// How the input is formed between two samples.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Interpolation {
-    /// Zero-order hold of the previous sample.
-    Hold,
-    /// Linear between the previous and the newest sample.
-    #[default]
-    Linear,
-}
-
-/// The default gap that re-anchors the grid, s: a forward jump in rig time longer than this
-/// starts a new grid at the new sample instead of stepping through the gap (`drilltwin
-/// kernel`, replay, `simulate --estimate` and `evaluate` alike).
-pub const DEFAULT_MAX_GAP_S: f64 = 60.0;
-
-/// Counters of a [`Resampler`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct ResampleStats {
-    /// Samples accepted.
-    pub accepted: u64,
-    /// Samples rejected (non-finite or backwards time).
-    pub rejected: u64,
-    /// Of `rejected`: non-finite time stamp.
-    pub rejected_nonfinite_time: u64,
-    /// Of `rejected`: time stamp behind the previous accepted sample's.
-    pub rejected_backwards_time: u64,
-    /// Grid re-anchors after a gap longer than `max_gap`.
-    pub resyncs: u64,
-    /// Inputs produced (= steps).
-    pub steps: u64,
-}
-
-/// Turns irregular surface samples into one [`SurfaceInput`] per fixed step on rig time (see the
-/// module docs). Pure and deterministic: the tests use it to compute the reference run.
-#[derive(Debug, Clone)]
-pub struct Resampler {
-    dt_s: f64,
-    interp: Interpolation,
-    max_gap_s: f64,
-    prev: Option<SurfaceSample>,
-    anchor_s: f64,
-    k: u64,
-    stats: ResampleStats,
-}
-
-const CH_MASK: u32 =
-    Channels::SPEED | Channels::WOB | Channels::TORQUE | Channels::HOOK_LOAD | Channels::TOOL;
-
-impl Resampler {
-    /// A resampler for step `dt_s`; gaps longer than `max_gap_s` re-anchor the grid.
-    pub fn new(dt_s: f64, interp: Interpolation, max_gap_s: f64) -> Self {
-        Self {
-            dt_s,
-            interp,
-            max_gap_s,
-            prev: None,
-            anchor_s: 0.0,
-            k: 0,
-            stats: ResampleStats::default(),
-        }
-    }
-
-    /// Twin time (end of the last step), s; `None` before the first sample.
-    pub fn time_s(&self) -> Option<f64> {
-        self.prev.map(|_| self.anchor_s + self.k as f64 * self.dt_s)
-    }
-
-    /// Counters so far.
-    pub fn stats(&self) -> ResampleStats {
-        self.stats
-    }
-
-    /// Feed one sample; appends the inputs of every step it completes to `out` (not cleared).
-    /// Returns false if the sample was rejected.
-    pub fn push(&mut self, s: &SurfaceSample, out: &mut Vec<SurfaceInput>) -> bool {
-        let t = s.source_time_s;
-        if !t.is_finite() {
-            self.stats.rejected += 1;
-            self.stats.rejected_nonfinite_time += 1;
-            return false;
-        }
-        let Some(prev) = self.prev else {
-            self.anchor_s = t;
-            self.k = 0;
-            self.prev = Some(*s);
-            self.stats.accepted += 1;
-            return true;
-        };
-        if t < prev.source_time_s {
-            self.stats.rejected += 1;
-            self.stats.rejected_backwards_time += 1;
-            return false;
-        }
-        self.stats.accepted += 1;
-        let now = self.anchor_s + self.k as f64 * self.dt_s;
-        if t - now > self.max_gap_s {
-            self.anchor_s = t;
-            self.k = 0;
-            self.prev = Some(*s);
-            self.stats.resyncs += 1;
-            return true;
-        }
-        let eps = self.dt_s * 1e-6;
-        let span = t - prev.source_time_s;
-        loop {
-            let te = self.anchor_s + (self.k + 1) as f64 * self.dt_s;
-            if te > t + eps {
-                break;
-            }
-            self.k += 1;
-            let at_new = te >= t - eps;
-            let held = if at_new { s } else { &prev };
-            let mut u = to_input(te, held);
-            if self.interp == Interpolation::Linear && !at_new && span > 0.0 {
-                let w = ((te - prev.source_time_s) / span).clamp(0.0, 1.0);
-                let both = prev.valid.0 & s.valid.0;
-                let lerp = |a: f64, b: f64| a + w * (b - a);
-                if both & Channels::SPEED != 0 {
-                    u.surface_speed_rad_s = lerp(prev.surface_speed_rad_s, s.surface_speed_rad_s);
-                }
-                if both & Channels::WOB != 0 {
-                    u.wob_setpoint_n = lerp(prev.wob_n, s.wob_n);
-                }
-                if both & Channels::TORQUE != 0 {
-                    u.surface_torque_nm = lerp(prev.surface_torque_nm, s.surface_torque_nm);
-                }
-                if both & Channels::HOOK_LOAD != 0 {
-                    u.hook_load_n = lerp(prev.hook_load_n, s.hook_load_n);
-                }
-            }
-            out.push(u);
-            self.stats.steps += 1;
-        }
-        self.prev = Some(*s);
-        true
-    }
-}
-
-fn to_input(time_s: f64, s: &SurfaceSample) -> SurfaceInput {
-    SurfaceInput {
-        time_s,
-        surface_speed_rad_s: s.surface_speed_rad_s,
-        wob_setpoint_n: s.wob_n,
-        surface_torque_nm: s.surface_torque_nm,
-        hook_load_n: s.hook_load_n,
-        valid: Channels(s.valid.0 & CH_MASK),
-        tool_on: s.tool_on,
-        _pad: [0; 3],
-    }
-}
 
 /// Options of [`run_kernel`] (builder style; `Default` is the CLI default).
 #[derive(Debug, Clone)]
@@ -578,10 +330,7 @@ impl Runner<'_> {
             hb.steps = s.resampler.stats().steps;
             hb.estimates = s.estimates;
             hb.publish_every = s.publish_every;
-            hb.interp = match self.opts.interpolation {
-                Interpolation::Hold => interp_code::HOLD,
-                Interpolation::Linear => interp_code::LINEAR,
-            };
+            hb.interp = u32::from(self.opts.interpolation.code());
             hb.max_gap_s_bits = self.opts.max_gap_s.to_bits();
         } else if let Some((id, hash)) = self.rejected {
             hb.state = peer_state::CONFIG_REJECTED;
@@ -970,95 +719,6 @@ enum Progress {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn sample(seq: u64, t: f64, speed: f64) -> SurfaceSample {
-        SurfaceSample {
-            seq,
-            source_time_s: t,
-            surface_speed_rad_s: speed,
-            wob_n: 2.0 * speed,
-            valid: Channels::all(),
-            tool_on: seq as u8 & 1,
-            ..SurfaceSample::default()
-        }
-    }
-
-    #[test]
-    fn linear_interpolates_on_the_grid() {
-        let mut r = Resampler::new(0.25, Interpolation::Linear, 60.0);
-        let mut out = Vec::new();
-        assert!(r.push(&sample(0, 10.0, 0.0), &mut out));
-        assert!(out.is_empty());
-        assert_eq!(r.time_s(), Some(10.0));
-        assert!(r.push(&sample(1, 11.0, 4.0), &mut out));
-        let t: Vec<f64> = out.iter().map(|u| u.time_s).collect();
-        assert_eq!(t, [10.25, 10.5, 10.75, 11.0]);
-        let v: Vec<f64> = out.iter().map(|u| u.surface_speed_rad_s).collect();
-        assert_eq!(v, [1.0, 2.0, 3.0, 4.0]);
-        assert_eq!(out[1].wob_setpoint_n, 4.0);
-        // Flags are held: the previous sample until the step that ends at the new one.
-        assert_eq!(
-            out.iter().map(|u| u.tool_on).collect::<Vec<_>>(),
-            [0, 0, 0, 1]
-        );
-        assert_eq!(r.stats().steps, 4);
-    }
-
-    #[test]
-    fn hold_keeps_previous_until_the_new_time() {
-        let mut r = Resampler::new(0.25, Interpolation::Hold, 60.0);
-        let mut out = Vec::new();
-        r.push(&sample(0, 0.0, 1.0), &mut out);
-        r.push(&sample(1, 0.6, 5.0), &mut out);
-        // Steps end at 0.25, 0.5; the grid does not reach 0.6 yet.
-        assert_eq!(
-            out.iter()
-                .map(|u| u.surface_speed_rad_s)
-                .collect::<Vec<_>>(),
-            [1.0, 1.0]
-        );
-        out.clear();
-        r.push(&sample(2, 1.0, 9.0), &mut out);
-        // 0.75 lies after 0.6: sample 1 held; 1.0 is the new sample's time.
-        assert_eq!(
-            out.iter()
-                .map(|u| u.surface_speed_rad_s)
-                .collect::<Vec<_>>(),
-            [5.0, 9.0]
-        );
-    }
-
-    #[test]
-    fn faster_than_dt_and_bad_times() {
-        let mut r = Resampler::new(1e-2, Interpolation::Linear, 60.0);
-        let mut out = Vec::new();
-        // 1 kHz samples with a 10 ms step: one step every 10 samples.
-        for i in 0..=100u64 {
-            r.push(&sample(i, i as f64 * 1e-3, 1.0), &mut out);
-        }
-        assert_eq!(out.len(), 10);
-        assert!(!r.push(&sample(101, f64::NAN, 1.0), &mut out));
-        assert!(!r.push(&sample(102, 0.05, 1.0), &mut out));
-        assert_eq!(r.stats().rejected, 2);
-        // A jump longer than max_gap re-anchors instead of stepping through it.
-        assert!(r.push(&sample(103, 1000.0, 1.0), &mut out));
-        assert_eq!(out.len(), 10);
-        assert_eq!(r.stats().resyncs, 1);
-        assert_eq!(r.time_s(), Some(1000.0));
-        r.push(&sample(104, 1000.02, 1.0), &mut out);
-        assert_eq!(out.len(), 12);
-    }
-
-    #[test]
-    fn lag_stepper_converges() {
-        let mut s = LagStepper::new(1e-3, 0.01);
-        let u = SurfaceInput::new(0.0, 10.0, 1.0, false);
-        let mut e = Estimate::default();
-        for _ in 0..1000 {
-            e = s.step(&u);
-        }
-        assert!((e.bit_speed_rad_s - 10.0).abs() < 1e-6);
-    }
 
     #[test]
     fn bad_options_are_errors() {
