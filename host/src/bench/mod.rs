@@ -15,12 +15,13 @@
 //! * [`run_ipc_bench`] (`drilltwin bench ipc`) measures host → runner → host round trips with
 //!   [`ipc::measure_round_trip`] for each wait strategy, and the sustained ping-pong rate.
 //!
-//! Heap allocations in the timed loop are counted by [`CountingAlloc`] when the binary installs
-//! it as its `#[global_allocator]` (the `drilltwin` binary does); otherwise they are reported as
+//! Heap allocations the benchmark thread makes in the timed loop are counted by
+//! [`CountingAlloc`] when the binary installs it as its `#[global_allocator]` (the `drilltwin` binary does); otherwise they are reported as
 //! not measured. Timings are only meaningful from a release build on a quiet machine: every
 //! report carries the 1-minute load average before and after.
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::fmt::{self, Write as _};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -44,10 +45,26 @@ use crate::twin_any::{AnyTwin, TWIN_STACK_BYTES};
 
 static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
 
+thread_local! {
+    /// Allocations made by this thread. A `Cell<u64>` with a const initialiser: no destructor,
+    /// no lazy registration, so the allocator can use it without allocating itself.
+    static THREAD_ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+/// Count one allocation, process-wide and for the calling thread.
+fn count_allocation() {
+    ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+    // `try_with`: a thread that allocates while its thread-locals are torn down is still
+    // counted process-wide.
+    let _ = THREAD_ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
 /// A global allocator that forwards to [`System`] and counts allocations (alloc, alloc_zeroed
-/// and realloc; frees are not counted). Install it in a binary with
-/// `#[global_allocator] static A: drilltwin_host::bench::CountingAlloc = CountingAlloc;`.
-/// Cost: one relaxed atomic increment per allocation.
+/// and realloc; frees are not counted), process-wide ([`allocation_count`]) and per thread
+/// ([`thread_allocation_count`]: what the timed loop reports, so that another thread's
+/// allocations, e.g. a test harness's, are not charged to the kernel). Install it in a binary
+/// with `#[global_allocator] static A: drilltwin_host::bench::CountingAlloc = CountingAlloc;`.
+/// Cost: one relaxed atomic increment and one thread-local increment per allocation.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct CountingAlloc;
 
@@ -55,17 +72,17 @@ pub struct CountingAlloc;
 // the counter has no effect on the memory returned.
 unsafe impl GlobalAlloc for CountingAlloc {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count_allocation();
         // SAFETY: forwarded with the caller's guarantees.
         unsafe { System.alloc(layout) }
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count_allocation();
         // SAFETY: forwarded with the caller's guarantees.
         unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count_allocation();
         // SAFETY: forwarded with the caller's guarantees.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -81,12 +98,18 @@ pub fn allocation_count() -> u64 {
     ALLOCATIONS.load(Ordering::Relaxed)
 }
 
+/// Allocations the calling thread made, as counted by [`CountingAlloc`] (0 if it is not the
+/// global allocator).
+pub fn thread_allocation_count() -> u64 {
+    THREAD_ALLOCATIONS.try_with(Cell::get).unwrap_or(0)
+}
+
 /// True if [`CountingAlloc`] is this process's global allocator (one probe allocation).
 pub fn counting_allocator_installed() -> bool {
-    let before = allocation_count();
+    let before = thread_allocation_count();
     let probe = std::hint::black_box(Box::new(0u64));
     drop(probe);
-    allocation_count() > before
+    thread_allocation_count() > before
 }
 
 // -------------------------------------------------------------------------------------------
@@ -590,7 +613,7 @@ fn timed<const N: usize>(
     let last = sweeps.len() - 1;
     let (mut unconverged, mut contact) = (0u64, 0u64);
     let k0 = twin.steps();
-    let a0 = allocation_count();
+    let a0 = thread_allocation_count();
     let start = Instant::now();
     for (k, slot) in ns.iter_mut().enumerate() {
         let input = SurfaceInput::new((k0 + k as u64 + 1) as f64 * dt, d.omega, d.w0, d.tool_on);
@@ -607,7 +630,7 @@ fn timed<const N: usize>(
         wall,
         unconverged,
         contact,
-        allocations: allocation_count() - a0,
+        allocations: thread_allocation_count() - a0,
     }
 }
 
