@@ -101,7 +101,7 @@ pub fn load_compiled(path: Option<&Path>) -> Result<(Config, String), ConfigFile
 }
 
 /// Which BHA to simulate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Bha {
     /// The tool replaced by a collar of the same length, tool off (MODEL.md §9.1).

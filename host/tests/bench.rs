@@ -3,8 +3,9 @@
 //! test binary's global allocator). No timing is asserted: performance lives in benchmarks.
 
 use drilltwin_host::bench::{
-    BenchStepArgs, CountingAlloc, SolverArg, counting_allocator_installed, run_step_bench,
+    CountingAlloc, StepBenchOptions, counting_allocator_installed, run_step_bench,
 };
+use drilltwin_shared::config::Solver;
 
 #[global_allocator]
 static ALLOC: CountingAlloc = CountingAlloc;
@@ -12,12 +13,12 @@ static ALLOC: CountingAlloc = CountingAlloc;
 #[test]
 fn step_bench_small_case_reports_both_solvers_and_no_allocations() {
     assert!(counting_allocator_installed());
-    let args = BenchStepArgs {
+    let args = StepBenchOptions {
         elements: 128,
         steps: 2_000,
         warmup: 0.0, // the contact case starts pressed into the wall
-        solver: Some(SolverArg::NodeIteration),
-        ..BenchStepArgs::default()
+        solver: Some(Solver::NodeIteration),
+        ..StepBenchOptions::default()
     };
     let r = run_step_bench(&args).expect("bench runs");
     assert_eq!(r.elements, 128);

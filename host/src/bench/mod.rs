@@ -27,7 +27,6 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use clap::{Args, Subcommand, ValueEnum};
 use drilltwin_kernel::Twin;
 use drilltwin_shared::config::{Config, Solver};
 use drilltwin_shared::units::{kn_to_n, rpm_to_rad_s};
@@ -113,94 +112,43 @@ pub fn counting_allocator_installed() -> bool {
 }
 
 // -------------------------------------------------------------------------------------------
-// Command line
+// Options
 
-/// `drilltwin bench …` subcommands.
-#[derive(Debug, Subcommand)]
-pub enum BenchCommand {
-    /// Time every kernel step of the paper case (and a contact case), both solvers side by side.
-    Step(BenchStepArgs),
-    /// Host → kernel runner → host round-trip latency over iceoryx2 for each wait strategy.
-    Ipc(BenchIpcArgs),
-}
-
-/// Solver choice on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-#[value(rename_all = "snake_case")]
-pub enum SolverArg {
-    /// Block-tridiagonal direct solve (MODEL.md §8.4).
-    Direct,
-    /// The paper's node iteration (MODEL.md §8).
-    NodeIteration,
-}
-
-impl From<SolverArg> for Solver {
-    fn from(s: SolverArg) -> Self {
-        match s {
-            SolverArg::Direct => Solver::Direct,
-            SolverArg::NodeIteration => Solver::NodeIteration,
-        }
-    }
-}
-
-/// On / off switch on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum OnOff {
-    /// On.
-    On,
-    /// Off.
-    Off,
-}
-
-/// Arguments of `drilltwin bench step`.
-#[derive(Debug, Clone, Args)]
-pub struct BenchStepArgs {
+/// Options of [`run_step_bench`] (`drilltwin bench step`).
+#[derive(Debug, Clone)]
+pub struct StepBenchOptions {
     /// Number of elements: 32, 64, 128 or 256.
-    #[arg(long, default_value_t = 128)]
     pub elements: u32,
     /// Timed steps per case and solver.
-    #[arg(long, default_value_t = 1_000_000)]
     pub steps: u64,
     /// Primary solver (the top-level figures); the other one is always run as the comparison.
-    /// Default: the configuration's `sim.solver`.
-    #[arg(long, value_enum)]
-    pub solver: Option<SolverArg>,
+    /// `None`: the configuration's `sim.solver`.
+    pub solver: Option<Solver>,
     /// Time step, s (overrides sim.dt_s).
-    #[arg(long)]
     pub dt: Option<f64>,
-    /// Impact tool on or off (tool.enabled and the tool channel of the input).
-    #[arg(long, value_enum, default_value = "on")]
-    pub tool: OnOff,
+    /// Impact tool on (tool.enabled and the tool channel of the input).
+    pub tool: bool,
     /// Pin the benchmark thread to this CPU (sched_setaffinity).
-    #[arg(long)]
     pub cpu: Option<usize>,
-    /// Print one JSON object on stdout instead of the text report.
-    #[arg(long)]
-    pub json: bool,
-    /// Configuration file (TOML); default: the embedded paper case.
-    #[arg(long)]
+    /// Configuration file (TOML); `None`: the embedded paper case.
     pub config: Option<PathBuf>,
     /// Simulated time stepped before timing starts, s.
-    #[arg(long, default_value_t = 2.0)]
     pub warmup: f64,
     /// Eccentricity of every BHA section in the contact case, mm.
-    #[arg(long, default_value_t = 20.0)]
     pub eccentricity_mm: f64,
     /// Skip the contact case (only the configured case, both solvers).
-    #[arg(long)]
     pub no_contact: bool,
 }
 
-impl Default for BenchStepArgs {
+impl Default for StepBenchOptions {
     fn default() -> Self {
         Self {
             elements: 128,
             steps: 1_000_000,
             solver: None,
             dt: None,
-            tool: OnOff::On,
+            tool: true,
             cpu: None,
-            json: false,
             config: None,
             warmup: 2.0,
             eccentricity_mm: 20.0,
@@ -209,51 +157,22 @@ impl Default for BenchStepArgs {
     }
 }
 
-/// Arguments of `drilltwin bench ipc`.
-#[derive(Debug, Clone, Args)]
-pub struct BenchIpcArgs {
+/// Options of [`run_ipc_bench`] (`drilltwin bench ipc`).
+#[derive(Debug, Clone)]
+pub struct IpcBenchOptions {
     /// Round trips measured per wait strategy (after 1,000 warm-up round trips).
-    #[arg(long, default_value_t = 100_000)]
     pub samples: usize,
     /// Spin time of the spin-then-block strategy, µs.
-    #[arg(long, default_value_t = 200)]
     pub spin_us: u64,
-    /// Print one JSON object on stdout instead of the text report.
-    #[arg(long)]
-    pub json: bool,
 }
 
-impl Default for BenchIpcArgs {
+impl Default for IpcBenchOptions {
     fn default() -> Self {
         Self {
             samples: 100_000,
             spin_us: 200,
-            json: false,
         }
     }
-}
-
-/// Run a `drilltwin bench` subcommand and print its report (text or JSON) on stdout.
-pub fn main(cmd: BenchCommand) -> anyhow::Result<()> {
-    match cmd {
-        BenchCommand::Step(a) => {
-            let r = run_step_bench(&a)?;
-            if a.json {
-                println!("{}", serde_json::to_string(&r)?);
-            } else {
-                print!("{r}");
-            }
-        }
-        BenchCommand::Ipc(a) => {
-            let r = run_ipc_bench(&a)?;
-            if a.json {
-                println!("{}", serde_json::to_string(&r)?);
-            } else {
-                print!("{r}");
-            }
-        }
-    }
-    Ok(())
 }
 
 // -------------------------------------------------------------------------------------------
@@ -431,7 +350,8 @@ pub struct PlatformReport {
     pub histogram_log2: Vec<Bucket>,
 }
 
-fn solver_name(s: Solver) -> &'static str {
+/// The name of a solver (the configuration's and the command line's).
+pub fn solver_name(s: Solver) -> &'static str {
     match s {
         Solver::Direct => "direct",
         Solver::NodeIteration => "node_iteration",
@@ -699,7 +619,7 @@ fn run_case(
     case: &'static str,
     eccentricity_mm: f64,
     perturb: bool,
-    args: &BenchStepArgs,
+    args: &StepBenchOptions,
     counting: bool,
     ns: &mut [u32],
 ) -> anyhow::Result<(CaseReport, usize, f64)> {
@@ -796,16 +716,16 @@ fn log2_histogram(ns: &[u32]) -> Vec<Bucket> {
 }
 
 /// Build the benchmark's configuration from the arguments.
-fn bench_config(args: &BenchStepArgs) -> anyhow::Result<(Config, String)> {
+fn bench_config(args: &StepBenchOptions) -> anyhow::Result<(Config, String)> {
     let (mut cfg, origin) = config_file::load(args.config.as_deref())?;
     cfg.sim.elements = args.elements;
     if let Some(dt) = args.dt {
         cfg.sim.dt_s = dt;
     }
     if let Some(s) = args.solver {
-        cfg.sim.solver = s.into();
+        cfg.sim.solver = s;
     }
-    cfg.tool.enabled = args.tool == OnOff::On;
+    cfg.tool.enabled = args.tool;
     cfg.validate().map_err(|error| ConfigFileError::Invalid {
         origin: format!("{origin} + command line"),
         error,
@@ -820,7 +740,7 @@ fn bench_config(args: &BenchStepArgs) -> anyhow::Result<(Config, String)> {
 
 /// Run the step benchmark (see the module docs). Runs on its own thread with a large stack
 /// (twins are built on the stack before they are boxed), pinned to `args.cpu` if given.
-pub fn run_step_bench(args: &BenchStepArgs) -> anyhow::Result<StepBenchReport> {
+pub fn run_step_bench(args: &StepBenchOptions) -> anyhow::Result<StepBenchReport> {
     let (cfg, _origin) = bench_config(args)?;
     if args.steps == 0 {
         anyhow::bail!("--steps must be at least 1");
@@ -968,7 +888,7 @@ impl fmt::Display for IpcBenchReport {
 }
 
 /// Measure the IPC round trip for busy-poll and spin-then-block.
-pub fn run_ipc_bench(args: &BenchIpcArgs) -> anyhow::Result<IpcBenchReport> {
+pub fn run_ipc_bench(args: &IpcBenchOptions) -> anyhow::Result<IpcBenchReport> {
     let load_before = crate::sys::load_average();
     let short = (args.samples / 10).max(100);
     let mut strategies = Vec::new();
@@ -1031,11 +951,11 @@ mod tests {
     /// baseline, and its counts add up.
     #[test]
     fn step_report_has_the_issue_keys_and_adds_up() {
-        let args = BenchStepArgs {
+        let args = StepBenchOptions {
             elements: 32,
             steps: 2_000,
             warmup: 0.1,
-            ..BenchStepArgs::default()
+            ..StepBenchOptions::default()
         };
         let r = run_step_bench(&args).expect("bench runs");
         let j = serde_json::to_value(&r).expect("serialises");

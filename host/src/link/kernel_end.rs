@@ -149,6 +149,26 @@ pub enum RunnerError {
     Ipc(#[from] IpcError),
 }
 
+impl KernelReport {
+    /// A one-line summary (`drilltwin kernel` prints it when it ends).
+    pub fn summary(&self) -> String {
+        let consumed: u64 = self.sessions.iter().map(|s| s.consumed).sum();
+        let dropped: u64 = self.sessions.iter().map(|s| s.dropped).sum();
+        let steps: u64 = self.sessions.iter().map(|s| s.resample.steps).sum();
+        let est: u64 = self.sessions.iter().map(|s| s.estimates).sum();
+        let rejected: u64 = self.sessions.iter().map(|s| s.resample.rejected).sum();
+        format!(
+            "kernel {:016x}: {} session(s), consumed {consumed}, dropped {dropped}, rejected {rejected}, steps {steps}, estimates {est}, host timeouts {}, configs rejected {}, stale nodes cleaned {}/{}",
+            self.instance,
+            self.sessions.len(),
+            self.host_timeouts,
+            self.configs_rejected,
+            self.cleanup.removed,
+            self.cleanup.dead
+        )
+    }
+}
+
 /// Why a session ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SessionEnd {

@@ -8,6 +8,7 @@
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
+use drilltwin_shared::config::fnv1a64;
 use drilltwin_shared::{Config, Estimate, SurfaceInput};
 
 use crate::twin_any::AnyTwin;
@@ -142,6 +143,31 @@ impl Stepper for TwinStepper {
     }
     fn publish_every(&self) -> Option<u32> {
         Some(self.every)
+    }
+}
+
+/// The stepper factory of `drilltwin kernel`: each session's blob decoded and, if the kernel
+/// is locked to a configuration (`--config`, the hash of its blob), checked against it, then
+/// built into a [`TwinStepper`]. Call the factory on a thread with a big stack.
+pub fn twin_factory(locked: Option<u64>) -> impl FnMut(&[u8]) -> Result<Box<dyn Stepper>, String> {
+    move |blob: &[u8]| -> Result<Box<dyn Stepper>, String> {
+        let cfg = decode_config(blob)?;
+        if let Some(hash) = locked
+            && fnv1a64(blob) != hash
+        {
+            return Err(format!(
+                "configuration {:016x} differs from the kernel's --config ({hash:016x})",
+                fnv1a64(blob)
+            ));
+        }
+        let st = TwinStepper::new(&cfg)?;
+        log::info!(
+            "twin: {} elements, dt {} s, publish every {} steps",
+            st.twin.elements(),
+            st.twin.dt(),
+            st.every
+        );
+        Ok(Box::new(st))
     }
 }
 

@@ -319,12 +319,25 @@ pub fn spawn(
 }
 
 /// Output format of [`write`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
     /// CSV ([`crate::ingest::csv::WRITER_COLUMNS`] + [`TRUTH_COLUMNS`]).
     Csv,
     /// WITS0 record-01 metric frames (surface channels only; the truth goes to a side file).
     Wits0,
+}
+
+impl Format {
+    /// Every format.
+    pub const ALL: [Format; 2] = [Format::Csv, Format::Wits0];
+
+    /// The format's name (`csv`, `wits0`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Csv => "csv",
+            Format::Wits0 => "wits0",
+        }
+    }
 }
 
 /// What [`write`] wrote.

@@ -1,5 +1,7 @@
-//! `drilltwin host` (and the host half of `drilltwin run`): stream a [`CountedSource`] to the
-//! kernel runner with [`crate::link::host_end::run_host_source`], and write what comes back.
+//! One host session (the library half of `drilltwin host` and of `drilltwin run`): stream a
+//! [`CountedSource`] to the kernel runner through the host end of the link
+//! ([`crate::link::host_end::run_host_source`]), recording every sample as it is sent, and write
+//! what comes back to the sinks.
 //!
 //! Outputs:
 //! * `--out FILE.csv`: one row per estimate in display units (rpm, kN, kN·m), the
@@ -8,10 +10,11 @@
 //!   input);
 //! * `--record FILE.rec`: a [`crate::record`] recording — header with the configuration blob,
 //!   every sample as sent (`Input`, with the host's seq), every estimate, and events
-//!   ([`EV_KERNEL_LOST`], [`EV_RECONNECTED`], [`EV_ESTIMATE_GAP`]); `drilltwin replay` re-runs it;
-//! * a live line on stderr (bit rpm, stick state, severity, kernel health), throttled: every
-//!   250 ms on a terminal, every 5 s otherwise;
-//! * the final accounting ([`HostSummary::accounting`]): samples read / sent / consumed /
+//!   ([`crate::record::EV_KERNEL_LOST`], [`crate::record::EV_RECONNECTED`],
+//!   [`crate::record::EV_ESTIMATE_GAP`]); `drilltwin replay` re-runs it;
+//! * a live line on stderr (bit rpm, stick state, severity, kernel health), throttled
+//!   ([`crate::output::live_line`]);
+//! * the final accounting ([`SessionSummary::accounting`]): samples read / sent / consumed /
 //!   rejected / dropped with reasons, estimates received / lost.
 
 use std::cell::RefCell;
@@ -23,15 +26,15 @@ use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use drilltwin_shared::units::rad_s_to_rpm;
+use drilltwin_shared::Config;
 use drilltwin_shared::wire::EstimateMsg;
-use drilltwin_shared::{Config, Health};
 
 use crate::link::host_end::{HostEvent, HostHandler, HostOptions, HostReport};
 use crate::link::stepper::encode_config;
 use crate::link::transport::{IpcOptions, WaitStrategy};
 use crate::output::Row;
 use crate::output::csv::EstimateCsv;
+use crate::output::live_line::LiveLine;
 use crate::record::{
     EV_ESTIMATE_GAP, EV_KERNEL_LOST, EV_RECONNECTED, EV_RUNNER_CHANGED, Header, Record, Recorder,
     tool_version,
@@ -39,9 +42,9 @@ use crate::record::{
 use crate::source::{CountedSource, InjectedStats, Pull, SampleSource, SourceStats};
 use drilltwin_shared::wire::RunnerOptions;
 
-/// Options of one host run.
+/// Options of one host session.
 #[derive(Debug, Clone)]
-pub struct HostCmd {
+pub struct SessionOptions {
     /// IPC instance.
     pub instance: String,
     /// The configuration sent to the kernel.
@@ -60,9 +63,9 @@ pub struct HostCmd {
     pub flow: crate::link::host_end::FlowControl,
 }
 
-/// The result of one host run.
+/// The result of one host session.
 #[derive(Debug, Clone)]
-pub struct HostSummary {
+pub struct SessionSummary {
     /// The host loop's accounting.
     pub report: HostReport,
     /// The source's counters.
@@ -80,7 +83,7 @@ pub struct HostSummary {
     pub faults: Option<InjectedStats>,
 }
 
-impl HostSummary {
+impl SessionSummary {
     /// The final accounting line. At the source: `read = passed + rejected` (+ injected faults,
     /// if any); after it: `sent = consumed + rejected by the kernel + dropped + not resent -
     /// recounted + unacknowledged`, which [`HostReport::unaccounted`] checks.
@@ -207,62 +210,23 @@ struct Out<'a> {
     rec: Shared<Rec>,
     extra: &'a mut dyn FnMut(&EstimateMsg),
     t0: Instant,
-    live: Option<bool>,
-    next_line: Instant,
-    kernel: &'static str,
-    last_health: u32,
+    live: Option<LiveLine>,
     losses: Vec<Duration>,
 }
 
 impl Out<'_> {
-    fn line(&mut self, e: &EstimateMsg, force: bool) {
-        let Some(tty) = self.live else { return };
-        let now = Instant::now();
-        if !force && now < self.next_line {
-            return;
-        }
-        self.next_line = now
-            + if tty {
-                Duration::from_millis(250)
-            } else {
-                Duration::from_secs(5)
-            };
-        let est = &e.estimate;
-        let mut health = String::new();
-        for (bit, name) in [
-            (Health::NOT_CONVERGED, " unconverged"),
-            (Health::STATE_RECOVERED, " recovered"),
-            (Health::INPUT_REJECTED, " input-rejected"),
-            (Health::HELD_SPEED, " held-speed"),
-            // the severity shown is over a window that is still filling (start, recovery)
-            (Health::SEVERITY_WINDOW_FILLING, " severity-filling"),
-        ] {
-            if self.last_health & bit != 0 {
-                health.push_str(name);
-            }
-        }
-        let text = format!(
-            "t {:8.2} s | bit {:6.1} rpm | {} | severity {:5.2} | kernel {}{} | est {}",
-            est.input_time_s,
-            rad_s_to_rpm(est.bit_speed_rad_s),
-            if est.stuck != 0 { "STUCK" } else { "slip " },
-            est.severity,
-            self.kernel,
-            health,
-            e.seq + 1
-        );
-        self.last_health = 0;
-        if tty {
-            eprint!("\r{text:<100}");
-        } else {
-            eprintln!("{text}");
+    fn set_kernel(&mut self, state: &'static str) {
+        if let Some(l) = self.live.as_mut() {
+            l.set_kernel(state);
         }
     }
 }
 
 impl HostHandler for Out<'_> {
     fn on_estimate(&mut self, e: &EstimateMsg) {
-        self.last_health |= e.estimate.health.0;
+        if let Some(l) = self.live.as_mut() {
+            l.note(e.estimate.health.0);
+        }
         if let Some(w) = self.csv.as_mut()
             && let Err(err) = w.write(&Row::from_estimate(&e.estimate))
         {
@@ -272,18 +236,24 @@ impl HostHandler for Out<'_> {
         }
         self.rec.borrow_mut().put(&Record::Estimate(e.estimate));
         (self.extra)(e);
-        self.line(e, false);
+        if let Some(l) = self.live.as_mut() {
+            l.show(e, false);
+        }
     }
 
     fn on_event(&mut self, ev: &HostEvent) {
         let t = self.t0.elapsed().as_secs_f64();
-        let nl = if self.live == Some(true) { "\n" } else { "" };
+        let nl = if self.live.as_ref().is_some_and(LiveLine::tty) {
+            "\n"
+        } else {
+            ""
+        };
         match ev {
             HostEvent::Connected {
                 kernel_instance,
                 runner,
             } => {
-                self.kernel = "ok";
+                self.set_kernel("ok");
                 eprintln!(
                     "{nl}connected to kernel {kernel_instance:016x} (interpolation {:?}, publish every {} steps)",
                     runner.interpolation, runner.publish_every
@@ -291,7 +261,7 @@ impl HostHandler for Out<'_> {
                 self.rec.borrow_mut().open(Some(*runner));
             }
             HostEvent::KernelLost { silent_for } => {
-                self.kernel = "LOST";
+                self.set_kernel("LOST");
                 self.losses.push(*silent_for);
                 eprintln!(
                     "{nl}kernel lost (no heartbeat for {} ms); waiting for a kernel to serve the session",
@@ -303,7 +273,7 @@ impl HostHandler for Out<'_> {
                 });
             }
             HostEvent::KernelStopped => {
-                self.kernel = "STOPPED";
+                self.set_kernel("STOPPED");
                 self.losses.push(Duration::ZERO);
                 eprintln!("{nl}kernel announced its shutdown; waiting for a kernel");
                 self.rec.borrow_mut().put(&Record::Event {
@@ -316,7 +286,7 @@ impl HostHandler for Out<'_> {
                 resent,
                 runner,
             } => {
-                self.kernel = "ok";
+                self.set_kernel("ok");
                 eprintln!(
                     "{nl}reconnected to kernel {kernel_instance:016x}; resent {resent} unacknowledged samples"
                 );
@@ -350,16 +320,16 @@ impl HostHandler for Out<'_> {
     }
 }
 
-/// Stream `source` to the kernel of `cmd.instance`; `extra` sees every estimate too.
+/// Stream `source` to the kernel of `opts.instance`; `extra` sees every estimate too.
 pub fn run(
-    cmd: &HostCmd,
+    opts: &SessionOptions,
     source: &mut dyn CountedSource,
     extra: &mut dyn FnMut(&EstimateMsg),
     stop: &AtomicBool,
-) -> anyhow::Result<HostSummary> {
-    let blob = encode_config(&cmd.config)?;
+) -> anyhow::Result<SessionSummary> {
+    let blob = encode_config(&opts.config)?;
     let rec = Rc::new(RefCell::new(Rec {
-        file: match &cmd.record {
+        file: match &opts.record {
             Some(p) => Some(
                 File::create(p)
                     .with_context(|| format!("cannot create recording {}", p.display()))?,
@@ -372,7 +342,7 @@ pub fn run(
         records: 0,
         error: None,
     }));
-    let csv = match &cmd.out_csv {
+    let csv = match &opts.out_csv {
         Some(p) => Some(
             EstimateCsv::new(
                 File::create(p).with_context(|| format!("cannot create {}", p.display()))?,
@@ -387,30 +357,30 @@ pub fn run(
         rec: rec.clone(),
         extra,
         t0: Instant::now(),
-        live: cmd.live.then(|| std::io::stderr().is_terminal()),
-        next_line: Instant::now(),
-        kernel: "connecting",
-        last_health: 0,
+        live: opts
+            .live
+            .then(|| LiveLine::new(std::io::stderr().is_terminal())),
         losses: Vec::new(),
     };
-    let opts = HostOptions::new(cmd.instance.clone(), blob)
-        .ipc(IpcOptions::new(cmd.instance.clone()).wait(cmd.wait))
-        .connect_timeout(cmd.connect_timeout)
-        .flow(cmd.flow);
+    let host = HostOptions::new(opts.instance.clone(), blob)
+        .ipc(IpcOptions::new(opts.instance.clone()).wait(opts.wait))
+        .connect_timeout(opts.connect_timeout)
+        .flow(opts.flow);
     let mut src = RecSource {
         inner: source,
         rec: rec.clone(),
         seq: 0,
     };
     let t0 = Instant::now();
-    let result = crate::link::host_end::run_host_source(&opts, &mut src, &mut out, stop);
+    let result = crate::link::host_end::run_host_source(&host, &mut src, &mut out, stop);
     let wall_s = t0.elapsed().as_secs_f64();
     let source_stats = src.inner.stats();
     if let Ok(r) = &result
         && let Some(e) = r.last_estimate
+        && let Some(l) = out.live.as_mut()
     {
-        out.line(&e, true);
-        if out.live == Some(true) {
+        l.show(&e, true);
+        if l.tty() {
             eprintln!();
         }
     }
@@ -431,7 +401,7 @@ pub fn run(
         rec.error.get_or_insert(e.to_string());
     }
     let report = result?;
-    Ok(HostSummary {
+    Ok(SessionSummary {
         report,
         source: source_stats,
         wall_s,

@@ -1,0 +1,140 @@
+//! `drilltwin host`: open the `--input` source ([`crate::source::open`]), optionally wrap it in
+//! the fault injector (testing aid, hidden `--inject-faults`), stream it to a kernel through a
+//! host session ([`crate::session`]) and check the accounting: an unaccounted sample, an
+//! incomplete recording, or (without faults or overwrite flow control) a sample or estimate not
+//! accounted for is an error.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use super::args::{ConfigArg, WaitArg};
+use crate::link::host_end::FlowControl;
+use crate::link::transport::{SAMPLE_BUFFER, install_stop_signal_handler};
+use crate::session::{self, SessionOptions};
+use crate::source::faulty::{FaultSpec, FaultySource};
+use crate::source::wits0_link::DEFAULT_KEEPALIVE_S;
+use crate::source::{self, Pace, SourceSpec, Wits0Link};
+
+/// Arguments of `drilltwin host`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// FILE.csv | wits0:tcp://HOST:PORT | wits0:listen://ADDR:PORT | wits0:- (stdin).
+    #[arg(long)]
+    input: SourceSpec,
+    #[command(flatten)]
+    config: ConfigArg,
+    /// Estimates CSV (display units).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Recording file.
+    #[arg(long)]
+    record: Option<PathBuf>,
+    /// File replay pace: rig | xN | max.
+    #[arg(long, default_value = "rig")]
+    pace: Pace,
+    /// WITS0: stamp frame k at k / R s (default: the receive clock).
+    #[arg(long)]
+    rate_hz: Option<f64>,
+    /// IPC instance name.
+    #[arg(long, default_value = "default")]
+    instance: String,
+    #[command(flatten)]
+    wait: WaitArg,
+    /// Give up if no kernel serves the session within this many seconds (0: wait forever).
+    #[arg(long, default_value_t = 10.0)]
+    connect_timeout: f64,
+    /// No live line.
+    #[arg(long)]
+    quiet: bool,
+    /// WITS0 over TCP: send the Pason handshake / keep-alive frame `&&␍␊0111-9999␍␊!!␍␊`
+    /// on connect and every this many seconds (0: never). Pason EDRs send nothing without it;
+    /// other servers ignore it (item 0111 with the null value -9999).
+    #[arg(long, default_value_t = DEFAULT_KEEPALIVE_S)]
+    wits_keepalive: f64,
+    /// Flow control: `credit:N` (at most N samples unacknowledged, 1..=128; default
+    /// credit:64) or `overwrite` (never wait; overwritten samples are counted as dropped).
+    #[arg(long, default_value = "credit:64", hide = true)]
+    flow: FlowArg,
+    /// Testing aid: inject faults into the input ([`crate::source::faulty`] spec, e.g.
+    /// `seed=1,drop=0.01,dup=0.01`).
+    #[arg(long, hide = true)]
+    inject_faults: Option<FaultSpec>,
+}
+
+/// `--flow` of `drilltwin host`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct FlowArg(FlowControl);
+
+impl std::str::FromStr for FlowArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "overwrite" {
+            return Ok(FlowArg(FlowControl::Overwrite));
+        }
+        s.strip_prefix("credit:")
+            .and_then(|n| n.parse::<usize>().ok())
+            .filter(|n| (1..=SAMPLE_BUFFER / 2).contains(n))
+            .map(|window| FlowArg(FlowControl::Credit { window }))
+            .ok_or_else(|| {
+                format!(
+                    "bad --flow {s:?}: use credit:N with N in 1..={} or overwrite",
+                    SAMPLE_BUFFER / 2
+                )
+            })
+    }
+}
+
+/// Run it.
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let (cfg, _) = a.config.load_compiled()?;
+    let stop = install_stop_signal_handler()?;
+    anyhow::ensure!(
+        a.wits_keepalive.is_finite() && a.wits_keepalive >= 0.0,
+        "--wits-keepalive {} must be a number of seconds ≥ 0",
+        a.wits_keepalive
+    );
+    let link = Wits0Link {
+        keepalive: (a.wits_keepalive > 0.0).then(|| Duration::from_secs_f64(a.wits_keepalive)),
+    };
+    let mut src = source::open(&a.input, a.pace, a.rate_hz, link)?;
+    let opts = SessionOptions {
+        instance: a.instance,
+        config: cfg,
+        out_csv: a.out,
+        record: a.record,
+        wait: a.wait.strategy(),
+        connect_timeout: (a.connect_timeout > 0.0)
+            .then(|| Duration::from_secs_f64(a.connect_timeout)),
+        live: !a.quiet,
+        flow: a.flow.0,
+    };
+    let s = match a.inject_faults {
+        Some(spec) => {
+            eprintln!("injecting faults: {spec:?}");
+            let mut faulty = FaultySource::new(src, spec);
+            let mut s = session::run(&opts, &mut faulty, &mut |_| {}, stop)?;
+            s.faults = Some(faulty.fault_stats());
+            s
+        }
+        None => session::run(&opts, src.as_mut(), &mut |_| {}, stop)?,
+    };
+    eprintln!("{}", s.accounting());
+    if s.report.unaccounted() != 0 {
+        anyhow::bail!(
+            "{} samples unaccounted for (a bug): {}",
+            s.report.unaccounted(),
+            s.accounting()
+        );
+    }
+    if let Some(e) = &s.record_error {
+        anyhow::bail!(
+            "the recording is incomplete ({e}); its whole records up to the failure are readable"
+        );
+    }
+    if s.report.stopped {
+        eprintln!("stopped by signal");
+    } else if s.faults.is_none() && opts.flow != FlowControl::Overwrite && !s.all_accounted() {
+        anyhow::bail!("not every sample/estimate is accounted for");
+    }
+    Ok(())
+}

@@ -1,0 +1,85 @@
+//! `drilltwin synth`: write a synthetic rig stream (CSV or WITS0, [`crate::source::synth`]) to a
+//! file or stdout; for WITS0 into a file, its truth goes to `FILE.truth.csv`.
+
+use std::io::{BufWriter, Write};
+use std::path::PathBuf;
+
+use anyhow::Context;
+
+use super::args::{ConfigArg, choice};
+use crate::source::synth::{self, Format, Hidden, SynthOptions};
+
+/// Arguments of `drilltwin synth`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    config: ConfigArg,
+    /// Output format.
+    #[arg(long, default_value = "csv", value_parser = choice(&Format::ALL, Format::name, |f| match f {
+        Format::Csv => "CSV (the ingest writer's columns + the truth columns)",
+        Format::Wits0 => "WITS0 record-01 metric frames (surface channels only; the truth goes to a side file)",
+    }))]
+    format: Format,
+    /// Output file (default: stdout). For WITS0 the truth goes to FILE.truth.csv.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Sample rate, Hz.
+    #[arg(long, default_value_t = 100.0)]
+    rate_hz: f64,
+    /// Rig time, s (default: sim.duration_s).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Noise seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Relative perturbation of the truth twin's bit-rock parameters.
+    #[arg(long, default_value_t = 0.0)]
+    perturb: f64,
+    /// Also draw hidden truth parameters from the seed (issue 6 ranges: μ_c, μ_s, γ,
+    /// damping, WOB offset; printed to stderr).
+    #[arg(long)]
+    hidden: bool,
+}
+
+/// Run it.
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let (cfg, _) = a.config.load_compiled()?;
+    let hidden = a.hidden.then(|| Hidden::draw(a.seed));
+    if let Some(h) = &hidden {
+        eprintln!("synth: hidden truth parameters {h:?}");
+    }
+    let o = SynthOptions {
+        rate_hz: a.rate_hz,
+        duration_s: a.duration.unwrap_or(cfg.sim.duration_s),
+        seed: a.seed,
+        perturb: a.perturb,
+        hidden,
+    };
+    let create = |p: &std::path::Path| {
+        std::fs::File::create(p)
+            .map(BufWriter::new)
+            .with_context(|| format!("cannot create {}", p.display()))
+    };
+    let s = match &a.out {
+        Some(p) => {
+            let mut f = create(p)?;
+            let mut truth = match a.format {
+                Format::Wits0 => Some(create(&p.with_extension("truth.csv"))?),
+                Format::Csv => None,
+            };
+            synth::write(
+                &cfg,
+                &o,
+                a.format,
+                &mut f,
+                truth.as_mut().map(|t| t as &mut dyn Write),
+            )?
+        }
+        None => {
+            let mut so = std::io::stdout().lock();
+            synth::write(&cfg, &o, a.format, &mut so, None)?
+        }
+    };
+    eprintln!("synth: {} samples", s.samples);
+    Ok(())
+}

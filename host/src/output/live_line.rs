@@ -1,0 +1,89 @@
+//! The live status line on stderr (`drilltwin host`, `run`): time, bit rpm, stick state,
+//! severity, the kernel's link state and the health bits seen since the last line, throttled to
+//! every 250 ms on a terminal (rewritten in place) and every 5 s otherwise (one line each).
+
+use std::time::{Duration, Instant};
+
+use drilltwin_shared::Health;
+use drilltwin_shared::units::rad_s_to_rpm;
+use drilltwin_shared::wire::EstimateMsg;
+
+/// The throttled status line.
+#[derive(Debug)]
+pub struct LiveLine {
+    tty: bool,
+    next: Instant,
+    kernel: &'static str,
+    health: u32,
+}
+
+impl LiveLine {
+    /// A line for a terminal (`tty`) or a log.
+    pub fn new(tty: bool) -> Self {
+        Self {
+            tty,
+            next: Instant::now(),
+            kernel: "connecting",
+            health: 0,
+        }
+    }
+
+    /// Is it written to a terminal (rewritten in place)?
+    pub fn tty(&self) -> bool {
+        self.tty
+    }
+
+    /// The kernel's link state shown (`ok`, `LOST`, `STOPPED`).
+    pub fn set_kernel(&mut self, state: &'static str) {
+        self.kernel = state;
+    }
+
+    /// Note an estimate's health bits for the next line.
+    pub fn note(&mut self, health: u32) {
+        self.health |= health;
+    }
+
+    /// Show `e` if the throttle allows it (or `force`).
+    pub fn show(&mut self, e: &EstimateMsg, force: bool) {
+        let now = Instant::now();
+        if !force && now < self.next {
+            return;
+        }
+        self.next = now
+            + if self.tty {
+                Duration::from_millis(250)
+            } else {
+                Duration::from_secs(5)
+            };
+        let est = &e.estimate;
+        let mut health = String::new();
+        for (bit, name) in [
+            (Health::NOT_CONVERGED, " unconverged"),
+            (Health::STATE_RECOVERED, " recovered"),
+            (Health::INPUT_REJECTED, " input-rejected"),
+            (Health::HELD_SPEED, " held-speed"),
+            // the severity shown is over a window that is still filling (start, recovery)
+            (Health::SEVERITY_WINDOW_FILLING, " severity-filling"),
+        ] {
+            if self.health & bit != 0 {
+                health.push_str(name);
+            }
+        }
+        let text = format!(
+            "t {:8.2} s | bit {:6.1} rpm | {} | severity {:5.2} | kernel {}{} | est {}",
+            est.input_time_s,
+            rad_s_to_rpm(est.bit_speed_rad_s),
+            if est.stuck != 0 { "STUCK" } else { "slip " },
+            est.severity,
+            self.kernel,
+            health,
+            e.seq + 1
+        );
+        self.health = 0;
+        if self.tty {
+            eprint!("\r{text:<100}");
+        } else {
+            eprintln!("{text}");
+        }
+    }
+}
