@@ -12,10 +12,10 @@
 //! of issue 6), not from the measured differences, which `--nocapture` prints.
 mod common;
 
-use drilltwin::host::analysis::BhaSummary;
 use drilltwin::host::config_file::Bha;
 use drilltwin::host::output::Row;
 use drilltwin::host::simulate::run_bha;
+use drilltwin::host::study::analysis::BhaSummary;
 use drilltwin::kernel::Config;
 use drilltwin::shared::wire::Health;
 use indicatif::ProgressBar;

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{OMEGA, big_stack, twin};
-use drilltwin::host::evaluate::{EvalOptions, evaluate, overall};
+use drilltwin::host::study::evaluate::{EvalOptions, evaluate, overall};
 use drilltwin::kernel::{Config, Estimate, Health, SurfaceInput};
 use drilltwin::shared::{Channels, EstimatorFlags};
 

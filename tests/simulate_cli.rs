@@ -4,8 +4,8 @@
 use std::path::Path;
 use std::process::Command;
 
-use drilltwin::host::analysis::{amplitude_spectrum, summarize};
 use drilltwin::host::output::Row;
+use drilltwin::host::study::analysis::{amplitude_spectrum, summarize};
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_drilltwin"))

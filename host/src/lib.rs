@@ -12,15 +12,12 @@
 //! is a testing aid (a fault-injecting sample source for the live path).
 //! Nothing about the physics lives here: every run calls `drilltwin_kernel::Twin::step`.
 
-pub mod analysis;
 pub mod bench;
 pub mod cli;
 pub mod config_file;
-pub mod evaluate;
 pub mod ingest;
 pub mod link;
 pub mod output;
-pub mod plot;
 pub mod record;
 pub mod resample;
 pub mod rng;

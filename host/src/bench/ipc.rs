@@ -1,9 +1,11 @@
-//! `drilltwin bench ipc`'s measurement: host → kernel runner → host round trips through the real
-//! runner loop ([`measure_round_trip`]: a [`LagStepper`] kernel end on a thread, a minimal host
+//! `drilltwin bench ipc` ([`run_ipc_bench`]): host → kernel runner → host round trips through the
+//! real runner loop ([`measure_round_trip`]: a [`LagStepper`] kernel end on a thread, a minimal host
 //! on this one), and the nearest-rank percentiles both benchmarks report ([`percentile`],
 //! [`LatencyStats`]).
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+use super::report::{IpcBenchReport, IpcStrategyReport};
 use std::time::{Duration, Instant};
 
 use drilltwin_shared::wire::{
@@ -194,6 +196,69 @@ fn rtt_host(o: &IpcOptions, n: usize, warmup: usize, dt: f64) -> Result<LatencyS
     })?;
     ports.wake.notify();
     Ok(LatencyStats::from_samples(&mut lat))
+}
+
+/// Options of [`run_ipc_bench`] (`drilltwin bench ipc`).
+#[derive(Debug, Clone)]
+pub struct IpcBenchOptions {
+    /// Round trips measured per wait strategy (after 1,000 warm-up round trips).
+    pub samples: usize,
+    /// Spin time of the spin-then-block strategy, µs.
+    pub spin_us: u64,
+}
+
+impl Default for IpcBenchOptions {
+    fn default() -> Self {
+        Self {
+            samples: 100_000,
+            spin_us: 200,
+        }
+    }
+}
+
+/// Measure the IPC round trip for busy-poll and spin-then-block.
+pub fn run_ipc_bench(args: &IpcBenchOptions) -> anyhow::Result<IpcBenchReport> {
+    let load_before = crate::sys::load_average();
+    let short = (args.samples / 10).max(100);
+    let mut strategies = Vec::new();
+    for (name, w, spin) in [
+        ("busy_poll", WaitStrategy::BusyPoll, None),
+        (
+            "spin_then_block",
+            WaitStrategy::SpinThenBlock {
+                spin: Duration::from_micros(args.spin_us),
+            },
+            Some(args.spin_us),
+        ),
+    ] {
+        let t = Instant::now();
+        measure_round_trip(short, w)?;
+        let t_short = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let s = measure_round_trip(args.samples, w)?;
+        let t_long = t.elapsed().as_secs_f64();
+        let extra = args.samples.saturating_sub(short) as f64;
+        let samples_per_s = if t_long > t_short && extra > 0.0 {
+            extra / (t_long - t_short)
+        } else {
+            args.samples as f64 / t_long.max(1e-12)
+        };
+        strategies.push(IpcStrategyReport {
+            strategy: name,
+            spin_us: spin,
+            n: s.n,
+            p50_ns: s.p50,
+            p99_ns: s.p99,
+            p999_ns: s.p999,
+            max_ns: s.max,
+            samples_per_s,
+        });
+    }
+    Ok(IpcBenchReport {
+        strategies,
+        load_before,
+        load_after: crate::sys::load_average(),
+    })
 }
 
 #[cfg(test)]

@@ -1,12 +1,12 @@
 //! `drilltwin evaluate`: the online estimator against truth twins with hidden parameters, and
-//! the open-loop twin ([`crate::evaluate`]); prints the table, optionally writes JSON.
+//! the open-loop twin ([`crate::study::evaluate`]); prints the table, optionally writes JSON.
 
 use std::path::PathBuf;
 
 use anyhow::Context;
 
 use super::args::ConfigArg;
-use crate::evaluate::{EvalOptions, cases, evaluate, table};
+use crate::study::evaluate::{EvalOptions, cases, evaluate, table};
 
 /// Arguments of `drilltwin evaluate`.
 #[derive(Debug, clap::Args)]

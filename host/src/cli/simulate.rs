@@ -1,6 +1,6 @@
 //! `drilltwin simulate`: the paper's case end to end, in-process ([`crate::simulate`]), with the
 //! command line's overrides of the configuration; prints the side-by-side table with the paper
-//! ([`crate::simulate::table`]) and the run facts.
+//! ([`crate::study::paper::table`]) and the run facts.
 
 use std::path::PathBuf;
 
@@ -102,7 +102,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             }),
         },
     )?;
-    println!("{}", crate::simulate::table(&runs));
+    let summaries: Vec<_> = runs.iter().map(|r| (r.bha, &r.summary)).collect();
+    println!("{}", crate::study::paper::table(&summaries));
     for r in &runs {
         let f = &r.facts;
         println!(

@@ -1,4 +1,10 @@
-//! Studies of runs, for people: the twin against the truth of a synthetic run
-//! ([`truth_compare`], `drilltwin run`'s summary).
+//! Studies of runs, for people: spectra and the paper's metrics ([`analysis`]), the paper's
+//! figures ([`plot`]), the side-by-side table with the paper ([`paper`]), the estimator against
+//! hidden-parameter truth twins ([`evaluate`], `drilltwin evaluate`), and the twin against the
+//! truth of a synthetic run ([`truth_compare`], `drilltwin run`'s summary).
 
+pub mod analysis;
+pub mod evaluate;
+pub mod paper;
+pub mod plot;
 pub mod truth_compare;

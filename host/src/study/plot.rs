@@ -17,8 +17,8 @@ use plotters::coord::Shift;
 use plotters::coord::ranged1d::ValueFormatter;
 use plotters::prelude::*;
 
-use crate::analysis::{Spectrum, amplitude_spectrum, welch_psd};
 use crate::output::Row;
+use crate::study::analysis::{Spectrum, amplitude_spectrum, welch_psd};
 
 /// One run to plot: a label for legends and captions (e.g. "conventional", "composite") and
 /// its output rows in time order.
@@ -54,7 +54,7 @@ const FIG8_MAX_HZ: f64 = 50.0;
 const FLOOR: f64 = 1e-7;
 
 const FONT: &str = "sans-serif";
-static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+static FONT_BYTES: &[u8] = include_bytes!("../../../assets/DejaVuSans.ttf");
 
 /// Register the vendored font with plotters once (ab_glyph draws nothing without it).
 fn ensure_font() -> anyhow::Result<()> {
