@@ -8,13 +8,14 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use super::report::{IpcBenchReport, IpcStrategyReport};
 use std::time::{Duration, Instant};
 
+use drilltwin_shared::config::CONFIG_BLOB_MAX;
 use drilltwin_shared::wire::{
     ConfigMsg, Heartbeat, Interpolation, SurfaceSample, peer_state, role,
 };
 
 use crate::link::host_end::LiveError;
 use crate::link::kernel_end::{KernelOptions, RunnerError, run_kernel};
-use crate::link::stepper::{LagStepper, Stepper};
+use crate::link::stepper::{LagStepper, Stepper, StepperError};
 use crate::link::transport::{self as ipc, HostPorts, Idler, IpcOptions, WaitStrategy};
 
 /// The `q`-quantile (nearest rank, `0 < q ≤ 1`) of an ascending slice; 0 for an empty slice.
@@ -59,13 +60,30 @@ impl LatencyStats {
     }
 }
 
+/// Why [`measure_round_trip`] measured nothing.
+#[derive(Debug, thiserror::Error)]
+pub enum RoundTripError {
+    /// The host side (handshake, send, receive, no kernel in time).
+    #[error("round trip, host side: {0}")]
+    Host(#[from] LiveError),
+    /// The kernel runner on its thread failed.
+    #[error("round trip, kernel side: {0}")]
+    Kernel(RunnerError),
+    /// The kernel runner's thread panicked.
+    #[error("round trip: the kernel runner thread panicked")]
+    KernelPanicked,
+}
+
 static RTT_RUN: AtomicU64 = AtomicU64::new(0);
 
 /// Measure `n` host → runner → host round trips through the real runner loop (after 1,000
 /// warm-up round trips): the host publishes one sample, the runner steps once (a [`LagStepper`]
 /// with the sample spacing as `dt`) and publishes the estimate, the host receives it. Both sides
 /// use `strategy`; each call uses its own iceoryx2 instance.
-pub fn measure_round_trip(n: usize, strategy: WaitStrategy) -> Result<LatencyStats, LiveError> {
+pub fn measure_round_trip(
+    n: usize,
+    strategy: WaitStrategy,
+) -> Result<LatencyStats, RoundTripError> {
     const DT: f64 = 1e-3;
     const WARMUP: usize = 1000;
     let instance = format!(
@@ -84,7 +102,7 @@ pub fn measure_round_trip(n: usize, strategy: WaitStrategy) -> Result<LatencySta
     let stop = std::sync::Arc::new(AtomicBool::new(false));
     let stop_k = stop.clone();
     let kernel = std::thread::spawn(move || {
-        let mut factory = |_: &[u8]| -> Result<Box<dyn Stepper>, String> {
+        let mut factory = |_: &[u8]| -> Result<Box<dyn Stepper>, StepperError> {
             Ok(Box::new(LagStepper::new(DT, 0.05)))
         };
         run_kernel(&kopts, &mut factory, &stop_k)
@@ -95,11 +113,8 @@ pub fn measure_round_trip(n: usize, strategy: WaitStrategy) -> Result<LatencySta
     let stats = result?;
     match joined {
         Ok(Ok(_)) => Ok(stats),
-        Ok(Err(e)) => Err(LiveError::InvalidOptions(match e {
-            RunnerError::InvalidOptions(s) => s,
-            RunnerError::Ipc(_) => "kernel runner failed during the measurement",
-        })),
-        Err(_) => Err(LiveError::InvalidOptions("kernel runner thread panicked")),
+        Ok(Err(e)) => Err(RoundTripError::Kernel(e)),
+        Err(_) => Err(RoundTripError::KernelPanicked),
     }
 }
 
@@ -107,7 +122,10 @@ fn rtt_host(o: &IpcOptions, n: usize, warmup: usize, dt: f64) -> Result<LatencyS
     let cfg = ipc::iox_config(&o.instance)?;
     let mut ports = HostPorts::open(&cfg, o)?;
     let session = ipc::random_id();
-    let config = ConfigMsg::new(session, b"rtt").ok_or(LiveError::InvalidOptions("config"))?;
+    let config = ConfigMsg::new(session, b"rtt").ok_or(LiveError::ConfigTooLarge {
+        len: 3,
+        max: CONFIG_BLOB_MAX,
+    })?;
     let mut idler = Idler::new(o.wait);
     let t_start = Instant::now();
     let mut next_offer = t_start;

@@ -193,9 +193,6 @@ impl<F: FnMut(&EstimateMsg)> HostHandler for FnHandler<F> {
 /// Errors of [`run_host`].
 #[derive(Debug, Error)]
 pub enum LiveError {
-    /// Inconsistent options.
-    #[error("invalid host options: {0}")]
-    InvalidOptions(&'static str),
     /// The configuration blob exceeds the wire limit.
     #[error("configuration blob of {len} bytes exceeds {max} bytes")]
     ConfigTooLarge {
@@ -636,8 +633,10 @@ pub fn run_host_source<H: HostHandler>(
         });
     }
     let session = ipc::random_id();
-    let config = ConfigMsg::new(session, &opts.config_blob)
-        .ok_or(LiveError::InvalidOptions("configuration blob too large"))?;
+    let config = ConfigMsg::new(session, &opts.config_blob).ok_or(LiveError::ConfigTooLarge {
+        len: opts.config_blob.len(),
+        max: CONFIG_BLOB_MAX,
+    })?;
     let cfg = ipc::iox_config(&opts.ipc.instance)?;
     ipc::cleanup_stale(&cfg)?;
     let ports = HostPorts::open(&cfg, &opts.ipc)?;

@@ -141,9 +141,12 @@ impl KernelOptions {
 /// Errors of [`run_kernel`].
 #[derive(Debug, Error)]
 pub enum RunnerError {
-    /// Inconsistent options.
-    #[error("invalid kernel options: {0}")]
-    InvalidOptions(&'static str),
+    /// `publish_every` is 0.
+    #[error("invalid kernel options: publish_every must be at least 1")]
+    PublishEveryZero,
+    /// `max_gap_s` is not a positive number.
+    #[error("invalid kernel options: max_gap_s = {0} must be positive")]
+    MaxGap(f64),
     /// The IPC layer failed.
     #[error(transparent)]
     Ipc(#[from] IpcError),
@@ -395,12 +398,10 @@ pub fn run_kernel(
     stop: &AtomicBool,
 ) -> Result<KernelReport, RunnerError> {
     if opts.publish_every == 0 {
-        return Err(RunnerError::InvalidOptions(
-            "publish_every must be at least 1",
-        ));
+        return Err(RunnerError::PublishEveryZero);
     }
     if opts.max_gap_s.is_nan() || opts.max_gap_s <= 0.0 {
-        return Err(RunnerError::InvalidOptions("max_gap_s must be positive"));
+        return Err(RunnerError::MaxGap(opts.max_gap_s));
     }
     let realtime_warnings = crate::sys::apply_realtime(opts.cpu, opts.fifo_priority);
     let cfg = ipc::iox_config(&opts.ipc.instance)?;
@@ -739,15 +740,20 @@ enum Progress {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::link::stepper::{ConfigBlobError, StepperError};
 
     #[test]
     fn bad_options_are_errors() {
         let stop = AtomicBool::new(false);
-        let mut f = |_: &[u8]| -> Result<Box<dyn Stepper>, String> { Err("x".into()) };
+        let mut f = |_: &[u8]| -> Result<Box<dyn Stepper>, StepperError> {
+            Err(StepperError::Blob(ConfigBlobError::Decode(
+                postcard::Error::DeserializeBadEncoding,
+            )))
+        };
         let o = KernelOptions::new("t_rn_badopt").publish_every(0);
         assert!(matches!(
             run_kernel(&o, &mut f, &stop),
-            Err(RunnerError::InvalidOptions(_))
+            Err(RunnerError::PublishEveryZero)
         ));
     }
 }

@@ -7,11 +7,11 @@
 
 use std::time::{Duration, Instant};
 
-use anyhow::Context;
-use drilltwin_shared::config::fnv1a64;
-use drilltwin_shared::{Config, Estimate, SurfaceInput};
+use drilltwin_shared::config::{CONFIG_BLOB_MAX, fnv1a64};
+use drilltwin_shared::{Config, ConfigError, Estimate, SurfaceInput};
+use thiserror::Error;
 
-use crate::twin_any::AnyTwin;
+use crate::twin_any::{AnyTwin, TwinError};
 
 /// One fixed step of a twin: the interface between the link's kernel end and the physics.
 pub trait Stepper {
@@ -27,18 +27,57 @@ pub trait Stepper {
     }
 }
 
+/// Why a [`StepperFactory`] rejected a session's configuration (the kernel logs it and tells
+/// the host, which reports `LiveError::ConfigRejected`).
+#[derive(Debug, Error)]
+pub enum StepperError {
+    /// The blob is not a configuration.
+    #[error(transparent)]
+    Blob(#[from] ConfigBlobError),
+    /// A value of the configuration is out of range.
+    #[error("{0}")]
+    Invalid(ConfigError),
+    /// No twin can be built from it (not a compiled size, or the kernel refused it).
+    #[error(transparent)]
+    Twin(#[from] TwinError),
+    /// The kernel is locked to another configuration (`drilltwin kernel --config`).
+    #[error("configuration {got:016x} differs from the kernel's --config ({locked:016x})")]
+    NotTheLockedConfig {
+        /// Hash of the blob the host sent.
+        got: u64,
+        /// Hash of the kernel's configuration.
+        locked: u64,
+    },
+}
+
+/// The configuration blob could not be encoded or decoded.
+#[derive(Debug, Error)]
+pub enum ConfigBlobError {
+    /// The configuration does not fit [`CONFIG_BLOB_MAX`] bytes.
+    #[error("configuration does not fit the {max}-byte wire blob: {source}")]
+    TooLarge {
+        /// The limit, bytes.
+        max: usize,
+        /// postcard's error.
+        source: postcard::Error,
+    },
+    /// The blob does not decode as a configuration.
+    #[error("cannot decode configuration: {0}")]
+    Decode(postcard::Error),
+}
+
 /// Builds a fresh [`Stepper`] from a host's configuration blob (a postcard [`drilltwin_shared::Config`]).
 /// Called once per host session; an `Err` rejects the session with that reason.
 pub trait StepperFactory {
     /// Build a stepper for `cfg_blob`.
-    fn build(&mut self, cfg_blob: &[u8]) -> Result<Box<dyn Stepper>, String>;
+    fn build(&mut self, cfg_blob: &[u8]) -> Result<Box<dyn Stepper>, StepperError>;
 }
 
 impl<F> StepperFactory for F
 where
-    F: FnMut(&[u8]) -> Result<Box<dyn Stepper>, String>,
+    F: FnMut(&[u8]) -> Result<Box<dyn Stepper>, StepperError>,
 {
-    fn build(&mut self, cfg_blob: &[u8]) -> Result<Box<dyn Stepper>, String> {
+    fn build(&mut self, cfg_blob: &[u8]) -> Result<Box<dyn Stepper>, StepperError> {
         self(cfg_blob)
     }
 }
@@ -111,9 +150,9 @@ pub struct TwinStepper {
 
 impl TwinStepper {
     /// Build the twin for `cfg` (validated first). Call on a big-stack thread.
-    pub fn new(cfg: &Config) -> Result<Self, String> {
-        cfg.validate().map_err(|e| e.to_string())?;
-        let twin = AnyTwin::new(cfg).map_err(|e| e.to_string())?;
+    pub fn new(cfg: &Config) -> Result<Self, StepperError> {
+        cfg.validate().map_err(StepperError::Invalid)?;
+        let twin = AnyTwin::new(cfg)?;
         let every = publish_every(cfg);
         Ok(Self { twin, every })
     }
@@ -149,16 +188,18 @@ impl Stepper for TwinStepper {
 /// The stepper factory of `drilltwin kernel`: each session's blob decoded and, if the kernel
 /// is locked to a configuration (`--config`, the hash of its blob), checked against it, then
 /// built into a [`TwinStepper`]. Call the factory on a thread with a big stack.
-pub fn twin_factory(locked: Option<u64>) -> impl FnMut(&[u8]) -> Result<Box<dyn Stepper>, String> {
-    move |blob: &[u8]| -> Result<Box<dyn Stepper>, String> {
+pub fn twin_factory(
+    locked: Option<u64>,
+) -> impl FnMut(&[u8]) -> Result<Box<dyn Stepper>, StepperError> {
+    move |blob: &[u8]| -> Result<Box<dyn Stepper>, StepperError> {
         let cfg = decode_config(blob)?;
-        if let Some(hash) = locked
-            && fnv1a64(blob) != hash
+        if let Some(locked) = locked
+            && fnv1a64(blob) != locked
         {
-            return Err(format!(
-                "configuration {:016x} differs from the kernel's --config ({hash:016x})",
-                fnv1a64(blob)
-            ));
+            return Err(StepperError::NotTheLockedConfig {
+                got: fnv1a64(blob),
+                locked,
+            });
         }
         let st = TwinStepper::new(&cfg)?;
         log::info!(
@@ -172,15 +213,18 @@ pub fn twin_factory(locked: Option<u64>) -> impl FnMut(&[u8]) -> Result<Box<dyn 
 }
 
 /// Decode a host's configuration blob.
-pub fn decode_config(blob: &[u8]) -> Result<Config, String> {
-    postcard::from_bytes::<Config>(blob).map_err(|e| format!("cannot decode configuration: {e}"))
+pub fn decode_config(blob: &[u8]) -> Result<Config, ConfigBlobError> {
+    postcard::from_bytes::<Config>(blob).map_err(ConfigBlobError::Decode)
 }
 
 /// Encode a configuration as the wire blob.
-pub fn encode_config(cfg: &Config) -> anyhow::Result<Vec<u8>> {
-    let mut buf = vec![0u8; drilltwin_shared::config::CONFIG_BLOB_MAX];
+pub fn encode_config(cfg: &Config) -> Result<Vec<u8>, ConfigBlobError> {
+    let mut buf = vec![0u8; CONFIG_BLOB_MAX];
     let n = postcard::to_slice(cfg, &mut buf)
-        .context("configuration does not fit the wire blob")?
+        .map_err(|source| ConfigBlobError::TooLarge {
+            max: CONFIG_BLOB_MAX,
+            source,
+        })?
         .len();
     buf.truncate(n);
     Ok(buf)
@@ -189,6 +233,36 @@ pub fn encode_config(cfg: &Config) -> anyhow::Result<Vec<u8>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each way a configuration is rejected is its own error, naming what is wrong.
+    #[test]
+    fn rejections_are_typed() {
+        let mut f = twin_factory(Some(1));
+        let e = f(b"not a config").err().unwrap();
+        assert!(
+            matches!(e, StepperError::Blob(ConfigBlobError::Decode(_))),
+            "{e}"
+        );
+        let blob = encode_config(&Config::default()).unwrap();
+        let e = f(&blob).err().unwrap();
+        assert!(
+            matches!(e, StepperError::NotTheLockedConfig { locked: 1, .. }),
+            "{e}"
+        );
+        assert!(e.to_string().contains("differs from the kernel's --config"));
+        let mut bad = Config::default();
+        bad.sim.dt_s = -1.0;
+        let e = TwinStepper::new(&bad).err().unwrap();
+        assert!(matches!(e, StepperError::Invalid(_)), "{e}");
+        assert!(e.to_string().contains("sim.dt_s"), "{e}");
+        let mut odd = Config::default();
+        odd.sim.elements = 100;
+        let e = TwinStepper::new(&odd).err().unwrap();
+        assert!(
+            matches!(e, StepperError::Twin(TwinError::NotCompiled(_))),
+            "{e}"
+        );
+    }
 
     #[test]
     fn lag_stepper_converges() {

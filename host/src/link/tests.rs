@@ -15,7 +15,7 @@ use super::host_end::*;
 use super::kernel_end::{
     KernelOptions, KernelReport, RunnerError, SessionEnd, SessionReport, run_kernel,
 };
-use super::stepper::{LagStepper, Stepper};
+use super::stepper::{ConfigBlobError, LagStepper, Stepper, StepperError};
 use super::transport as ipc;
 use crate::resample::Resampler;
 
@@ -69,9 +69,11 @@ impl Kernel {
         let stop = Arc::new(AtomicBool::new(false));
         let s = stop.clone();
         let handle = std::thread::spawn(move || {
-            let mut factory = move |blob: &[u8]| -> Result<Box<dyn Stepper>, String> {
+            let mut factory = move |blob: &[u8]| -> Result<Box<dyn Stepper>, StepperError> {
                 if blob == b"reject me" {
-                    return Err("test rejection".into());
+                    return Err(StepperError::Blob(ConfigBlobError::Decode(
+                        postcard::Error::DeserializeBadEncoding,
+                    )));
                 }
                 Ok(Box::new(LagStepper::new(DT, TAU).with_work(work)))
             };
@@ -410,8 +412,9 @@ fn child_kernel_process() {
         return;
     };
     let stop = ipc::install_stop_signal_handler().unwrap();
-    let mut factory =
-        |_: &[u8]| -> Result<Box<dyn Stepper>, String> { Ok(Box::new(LagStepper::new(DT, TAU))) };
+    let mut factory = |_: &[u8]| -> Result<Box<dyn Stepper>, StepperError> {
+        Ok(Box::new(LagStepper::new(DT, TAU)))
+    };
     let r = run_kernel(&KernelOptions::new(inst), &mut factory, stop).unwrap();
     let consumed: u64 = r.sessions.iter().map(|s| s.consumed).sum();
     println!(
@@ -465,8 +468,9 @@ fn stale_resources_of_a_killed_kernel_are_removed_at_start() {
     child.kill().unwrap(); // SIGKILL: no cleanup in the child
     child.wait().unwrap();
     let stop = AtomicBool::new(true);
-    let mut f =
-        |_: &[u8]| -> Result<Box<dyn Stepper>, String> { Ok(Box::new(LagStepper::new(DT, TAU))) };
+    let mut f = |_: &[u8]| -> Result<Box<dyn Stepper>, StepperError> {
+        Ok(Box::new(LagStepper::new(DT, TAU)))
+    };
     let r = run_kernel(&KernelOptions::new(inst), &mut f, &stop).unwrap();
     assert_eq!(
         (r.cleanup.dead, r.cleanup.removed),

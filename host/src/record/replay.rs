@@ -38,12 +38,12 @@ pub fn run_inproc(
     interp: Interpolation,
     publish_every: Option<u32>,
 ) -> anyhow::Result<Vec<Estimate>> {
-    let cfg = decode_config(cfg_blob).map_err(anyhow::Error::msg)?;
+    let cfg = decode_config(cfg_blob)?;
     let inputs = inputs.to_vec();
     std::thread::Builder::new()
         .stack_size(TWIN_STACK_BYTES)
         .spawn(move || -> anyhow::Result<Vec<Estimate>> {
-            let mut st = TwinStepper::new(&cfg).map_err(anyhow::Error::msg)?;
+            let mut st = TwinStepper::new(&cfg)?;
             let k = u64::from(publish_every.or(st.publish_every()).unwrap_or(1).max(1));
             let mut r = Resampler::new(st.dt_s(), interp, DEFAULT_MAX_GAP_S);
             let mut buf: Vec<SurfaceInput> = Vec::new();
