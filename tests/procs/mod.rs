@@ -376,6 +376,23 @@ pub fn num_after(text: &str, key: &str) -> u64 {
         .unwrap_or_else(|_| panic!("no number after {key:?} in {text}"))
 }
 
+/// `drilltwin host` streaming the CSV `csv` with configuration `cfg` to instance `inst` at
+/// `--pace pace`, without the live line.
+pub fn host_args<'a>(inst: &'a str, csv: &'a str, cfg: &'a str, pace: &'a str) -> Vec<&'a str> {
+    vec![
+        "host",
+        "--input",
+        csv,
+        "--pace",
+        pace,
+        "--config",
+        cfg,
+        "--instance",
+        inst,
+        "--quiet",
+    ]
+}
+
 /// Write the small configuration into `dir`.
 pub fn small_config(dir: &Path) -> std::path::PathBuf {
     let p = dir.join("small.toml");
@@ -384,8 +401,8 @@ pub fn small_config(dir: &Path) -> std::path::PathBuf {
 }
 
 /// `n` deterministic surface samples `spacing` apart, starting at `t0`.
-pub fn samples(n: usize, t0: f64, spacing: f64) -> Vec<drilltwin_shared::SurfaceSample> {
-    use drilltwin_shared::{Channels, SurfaceSample};
+pub fn samples(n: usize, t0: f64, spacing: f64) -> Vec<drilltwin::shared::SurfaceSample> {
+    use drilltwin::shared::{Channels, SurfaceSample};
     (0..n)
         .map(|i| {
             let t = t0 + i as f64 * spacing;
@@ -408,7 +425,7 @@ pub fn samples(n: usize, t0: f64, spacing: f64) -> Vec<drilltwin_shared::Surface
 }
 
 /// Write samples as CSV with the ingest writer.
-pub fn write_csv(path: &Path, s: &[drilltwin_shared::SurfaceSample]) {
+pub fn write_csv(path: &Path, s: &[drilltwin::shared::SurfaceSample]) {
     let f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
-    drilltwin_host::ingest::csv::write_samples(f, s).unwrap();
+    drilltwin::host::ingest::csv::write_samples(f, s).unwrap();
 }

@@ -2,8 +2,7 @@
 //! file and through WITS0 on stdin, recording → `replay` (in-process and via a kernel
 //! process) bit-identical, and `export --csv`.
 
-#[path = "procs/mod.rs"]
-mod common;
+use crate::procs as common;
 
 use std::time::{Duration, Instant};
 
@@ -208,8 +207,8 @@ fn synth_to_host_through_csv_and_through_wits0_on_stdin_then_replay_and_export()
         );
     }
     // Both transports carry the same stream (WITS0 rounds to 6 decimals of its units).
-    let a = drilltwin_host::record::read(std::path::Path::new(&d("host-csv.rec"))).unwrap();
-    let b = drilltwin_host::record::read(std::path::Path::new(&d("host-wits.rec"))).unwrap();
+    let a = drilltwin::host::record::read(std::path::Path::new(&d("host-csv.rec"))).unwrap();
+    let b = drilltwin::host::record::read(std::path::Path::new(&d("host-wits.rec"))).unwrap();
     for (x, y) in a.inputs.iter().zip(&b.inputs) {
         assert!((x.source_time_s - y.source_time_s).abs() < 1e-9);
         assert!((x.surface_speed_rad_s - y.surface_speed_rad_s).abs() < 1e-5);

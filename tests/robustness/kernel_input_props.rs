@@ -27,12 +27,12 @@
 //! excursion phase-shifts for longer than any test window, so no bit-speed band against the
 //! reference is asserted for them — only finiteness and the health properties. Their return to
 //! the reference's *regime* (windowed statistics within stated bands after a measured,
-//! bounded recovery time) is asserted by `tests/mixed_recovery.rs`.
+//! bounded recovery time) is asserted by `tests/physics/mixed_recovery.rs`.
 //!
 //! 64 cases (streams of up to 64 × 40 steps), deterministic seed; `DRILLTWIN_PROPTEST_CASES`
 //! raises the count for a longer run.
 
-mod common;
+use crate::common;
 
 use common::input_oracle::InputOracle;
 use common::{OMEGA, big_stack, twin};

@@ -2,7 +2,7 @@
 //! it is off or has no channels, it stays bounded on noisy, biased and missing channels, and a
 //! reduced `drilltwin evaluate` shows it beats the open-loop twin.
 
-mod common;
+use crate::common;
 
 use common::{OMEGA, big_stack, twin};
 use drilltwin::host::study::evaluate::{EvalOptions, evaluate, overall};

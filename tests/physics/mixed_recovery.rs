@@ -31,7 +31,7 @@
 //! the twin onto the reference's trajectory, a much stronger property that is not the subject
 //! here). N = 32, dt = 1 ms; ≈ 3.2 M steps in all, ≈ 6 s in `test-release`.
 
-mod common;
+use crate::common;
 
 use common::{OMEGA, big_stack, twin};
 use drilltwin::kernel::{Config, Estimate, Health, SurfaceInput, Twin};

@@ -2,7 +2,7 @@
 //! node iteration vs direct solve, the sweep bound, contact, stick/slip at the bit,
 //! determinism, bad input and recovery from a non-finite state.
 
-mod common;
+use crate::common;
 
 use common::{OMEGA, big_stack, run, twin};
 use drilltwin::kernel::{Config, Health, Probe, SurfaceInput};
@@ -524,7 +524,7 @@ fn non_finite_state_recovers() {
 /// A single far-future time stamp (a glitch) is rejected, and once the rig clock has stayed
 /// behind it for `TIME_REANCHOR_STEPS` steps the clock is accepted again: before, the glitch was
 /// held forever and every later input was flagged HELD_TIME | INPUT_REJECTED (found by the input
-/// property test, tests/kernel_input_props.rs).
+/// property test, tests/robustness/kernel_input_props.rs).
 #[test]
 fn far_future_time_glitch_is_not_held_forever() {
     use drilltwin::kernel::twin::TIME_REANCHOR_STEPS;

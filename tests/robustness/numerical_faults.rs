@@ -10,7 +10,7 @@
 //!   estimate stays finite;
 //! * both at once on the lateral-live (eccentric) string.
 
-mod common;
+use crate::common;
 
 use common::{OMEGA, big_stack, twin};
 use drilltwin::kernel::{Config, Estimate, Health, SurfaceInput, Twin};

@@ -2,17 +2,16 @@
 //! processes over iceoryx2 (each test in its own instance, so they run in parallel), including
 //! kill -9 of either side. Every child is killed by a Drop guard; every wait is bounded.
 
-#[path = "procs/mod.rs"]
-mod common;
+use crate::procs as common;
 
 use std::time::{Duration, Instant};
 
-use common::{Proc, num_after, samples, small_config, write_csv};
+use common::{Proc, host_args, num_after, samples, small_config, write_csv};
+use drilltwin::host::ingest::csv::{CsvOptions, CsvSurfaceReader};
+use drilltwin::host::link::stepper::encode_config;
+use drilltwin::host::output::Row;
+use drilltwin::host::record::{self, replay};
 use drilltwin::shared::Interpolation;
-use drilltwin_host::ingest::csv::{CsvOptions, CsvSurfaceReader};
-use drilltwin_host::link::stepper::encode_config;
-use drilltwin_host::output::Row;
-use drilltwin_host::record::{self, replay};
 
 const T: Duration = Duration::from_secs(60);
 
@@ -76,7 +75,7 @@ fn hundred_thousand_samples_end_to_end_bit_identical_to_in_process() {
         .map(|s| s.unwrap())
         .collect();
     assert_eq!(inputs.len(), n);
-    let (cfg_v, _) = drilltwin_host::config_file::load(Some(&cfg)).unwrap();
+    let (cfg_v, _) = drilltwin::host::config_file::load(Some(&cfg)).unwrap();
     let blob = encode_config(&cfg_v).unwrap();
     let want = replay::run_inproc(&blob, &inputs, Interpolation::Linear, None).unwrap();
     let r = record::read(&rec).unwrap();
@@ -120,18 +119,7 @@ fn kill9_of_the_kernel_is_noticed_and_a_restarted_kernel_serves() {
     let mut k1 = Proc::spawn("kernel1", &["kernel", "--instance", inst], None);
     let mut h = Proc::spawn(
         "host",
-        &[
-            "host",
-            "--input",
-            csv.to_str().unwrap(),
-            "--pace",
-            "x8",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--instance",
-            inst,
-            "--quiet",
-        ],
+        &host_args(inst, csv.to_str().unwrap(), cfg.to_str().unwrap(), "x8"),
         None,
     );
     h.wait_line("connected to kernel", T);
@@ -175,18 +163,7 @@ fn kill9_of_the_host_leaves_the_kernel_serving_the_next_host() {
     let mut k = Proc::spawn("kernel", &["kernel", "--instance", inst], None);
     let mut h1 = Proc::spawn(
         "host1",
-        &[
-            "host",
-            "--input",
-            long.to_str().unwrap(),
-            "--pace",
-            "x4",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--instance",
-            inst,
-            "--quiet",
-        ],
+        &host_args(inst, long.to_str().unwrap(), cfg.to_str().unwrap(), "x4"),
         None,
     );
     h1.wait_line("connected to kernel", T);
@@ -199,18 +176,7 @@ fn kill9_of_the_host_leaves_the_kernel_serving_the_next_host() {
     assert!(seen - killed < Duration::from_secs(1));
     let mut h2 = Proc::spawn(
         "host2",
-        &[
-            "host",
-            "--input",
-            short.to_str().unwrap(),
-            "--pace",
-            "max",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--instance",
-            inst,
-            "--quiet",
-        ],
+        &host_args(inst, short.to_str().unwrap(), cfg.to_str().unwrap(), "max"),
         None,
     );
     let st = h2.wait(T);
@@ -319,18 +285,7 @@ fn sigterm_and_sigint_end_host_and_kernel_cleanly_and_leave_nothing_stale() {
     // kernel serves it to the end.
     let mut h = Proc::spawn(
         "host3",
-        &[
-            "host",
-            "--input",
-            csv.to_str().unwrap(),
-            "--pace",
-            "x8",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--instance",
-            inst,
-            "--quiet",
-        ],
+        &host_args(inst, csv.to_str().unwrap(), cfg.to_str().unwrap(), "x8"),
         None,
     );
     h.wait_line("connected to kernel", T);
@@ -479,18 +434,7 @@ fn fifo_and_cpu_are_applied_or_warned_and_the_kernel_serves_either_way() {
         }
         let mut h = Proc::spawn(
             "host",
-            &[
-                "host",
-                "--input",
-                csv.to_str().unwrap(),
-                "--pace",
-                "max",
-                "--config",
-                cfg.to_str().unwrap(),
-                "--instance",
-                inst,
-                "--quiet",
-            ],
+            &host_args(inst, csv.to_str().unwrap(), cfg.to_str().unwrap(), "max"),
             None,
         );
         let st = h.wait(T);
@@ -550,7 +494,7 @@ fn a_recording_replays_bit_identically_with_the_kernel_options_it_recorded() {
         (runner.interpolation, runner.publish_every),
         (Some(Interpolation::Hold), 3)
     );
-    assert_eq!(r.header.version, drilltwin_host::record::FORMAT_VERSION);
+    assert_eq!(r.header.version, drilltwin::host::record::FORMAT_VERSION);
     // Neither replay is told the options, both reproduce the recording bit for bit.
     for (name, extra) in [
         ("replay-inproc", vec!["--inproc"]),

@@ -10,7 +10,7 @@
 //! force range). The bounds are fractions of the quantity's scale chosen from what the soft
 //! sensor must resolve (bit speed to 1 % of the surface speed — a fifth of the estimation goal
 //! of issue 6), not from the measured differences, which `--nocapture` prints.
-mod common;
+use crate::common;
 
 use drilltwin::host::config_file::Bha;
 use drilltwin::host::output::Row;

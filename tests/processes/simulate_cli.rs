@@ -139,7 +139,7 @@ fn paper_case_both_bhas() {
         "peak {} rpm = {ratio:.2}× surface",
         sc.bit_rpm_max
     );
-    // Period near the first torsional mode (0.104 Hz → 9.6 s; tests/validation_analytic.rs).
+    // Period near the first torsional mode (0.104 Hz → 9.6 s; tests/physics/validation_analytic.rs).
     let period = sc.stick_slip_period_s.expect("no stick-slip period");
     assert!((period - 9.6).abs() < 1.0, "stick-slip period {period} s");
 

@@ -6,32 +6,17 @@
 //! without back-pressure). Every case ends with the host's accounting line, which is parsed and
 //! closed exactly ([`Acc::assert_closed`]), and printed as a table row (`ACCOUNTING` lines).
 
-#[path = "procs/mod.rs"]
-mod common;
+use crate::procs as common;
 
 use std::path::Path;
 use std::time::{Duration, Instant};
 
 use common::{
-    Acc, Proc, SIGCONT, SIGSTOP, accounting_line, samples, small_config, wait_line, write_csv,
+    Acc, Proc, SIGCONT, SIGSTOP, accounting_line, host_args, samples, small_config, wait_line,
+    write_csv,
 };
 
 const T: Duration = Duration::from_secs(120);
-
-fn host_args<'a>(inst: &'a str, csv: &'a str, cfg: &'a str, pace: &'a str) -> Vec<&'a str> {
-    vec![
-        "host",
-        "--input",
-        csv,
-        "--pace",
-        pace,
-        "--config",
-        cfg,
-        "--instance",
-        inst,
-        "--quiet",
-    ]
-}
 
 fn report(case: &str, h: &Proc) -> Acc {
     let line = accounting_line(&h.stderr_text());
@@ -48,7 +33,7 @@ fn report(case: &str, h: &Proc) -> Acc {
 
 /// Every field of every recorded estimate is finite.
 fn estimates_finite(rec: &Path) -> usize {
-    let r = drilltwin_host::record::read(rec).unwrap();
+    let r = drilltwin::host::record::read(rec).unwrap();
     for (i, e) in r.estimates.iter().enumerate() {
         let v = e.f64_fields();
         assert!(v.iter().all(|x| x.is_finite()), "estimate {i}: {e:?}");
@@ -220,7 +205,7 @@ fn d_full_disk_while_recording_is_reported_and_the_recording_stays_readable() {
     );
     // The recording is readable up to its last whole record: at most a torn tail, and every
     // recorded input is the CSV's, in order.
-    let r = drilltwin_host::record::read(&rec).unwrap();
+    let r = drilltwin::host::record::read(&rec).unwrap();
     assert!(r.problems.len() <= 1, "{:?}", r.problems);
     if let Some(p) = r.problems.first() {
         assert!(p.starts_with("torn tail"), "{p}");

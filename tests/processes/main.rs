@@ -1,0 +1,13 @@
+//! The `drilltwin` binary as processes: the live link between real `kernel` and `host`
+//! processes ([`live_processes`]: throughput, kill -9, signals, recordings, replay), fault
+//! injection and the accounting ([`live_faults`]), `run` / `synth` / WITS0 / `export`
+//! ([`live_tools`]), and `simulate` plus the command line's error paths ([`simulate_cli`]).
+//! One test binary; each file is a module.
+
+#[path = "../procs/mod.rs"]
+mod procs;
+
+mod live_faults;
+mod live_processes;
+mod live_tools;
+mod simulate_cli;
