@@ -1,7 +1,7 @@
 //! The one small deterministic generator of the host: SplitMix64 (Steele, Lea & Flood 2014)
 //! for uniforms, with Box–Muller normals on top ([`Noise`]). Used for the sensor noise and
-//! hidden parameters of synthetic streams (`crate::synth`) and the fault draws of the fault
-//! injector (`crate::faults`): same seed, same sequence, on every machine.
+//! hidden parameters of synthetic streams ([`crate::source::synth`]) and the fault draws of the fault
+//! injector ([`crate::source::faulty`]): same seed, same sequence, on every machine.
 
 /// SplitMix64: a 64-bit state advanced by the golden-ratio increment, output through a
 /// 64-bit finaliser.

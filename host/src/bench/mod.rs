@@ -1,7 +1,7 @@
 //! `drilltwin bench`: wall-clock benchmarks of the kernel step and of the IPC round trip.
 //!
 //! * [`run_step_bench`] (`drilltwin bench step`) steps the paper's case for `--steps` steps after
-//!   a warm-up, timing every step with [`Instant`] into a preallocated buffer (nothing is
+//!   a warm-up, timing every step with [`std::time::Instant`] into a preallocated buffer (nothing is
 //!   allocated in the timed loop). It runs two cases, each with both solvers:
 //!   - `paper`: the configured case (by default the embedded paper case, composite BHA, tool on).
 //!     The string is vertical, so its lateral DOFs stay exactly zero and the kernel skips them;
@@ -20,9 +20,9 @@
 //! not measured. Timings are only meaningful from a release build on a quiet machine: every
 //! report carries the 1-minute load average before and after.
 //!
-//! Files: the counting allocator ([`alloc`]), the step benchmark ([`step`]) and its platform
-//! baseline ([`platform`]), the IPC round trip ([`ipc`]), the reports and their text form
-//! ([`report`]).
+//! Files: the counting allocator (`alloc.rs`), the step benchmark (`step.rs`) and its
+//! platform baseline (`platform.rs`), the IPC round trip ([`ipc`]), the reports and their text
+//! form (`report.rs`).
 
 mod alloc;
 pub mod ipc;

@@ -1,21 +1,21 @@
 //! The `drilltwin` command line: [`Cli`] parses the arguments, [`run`] hands each command to its
 //! file in one line. A command file holds the command's arguments (clap) and its `run`: it uses
-//! the library and the shared flags of [`args`], never another command file, and the library
+//! the library and the shared flags of `cli/args.rs`, never another command file, and the library
 //! never uses `cli`.
 //!
-//! * `drilltwin config` — print the full default configuration as commented TOML ([`config`]);
+//! * `drilltwin config` — print the full default configuration as commented TOML (`cli/config.rs`);
 //! * `drilltwin simulate` — the paper's case end to end (conventional vs composite BHA):
-//!   time series, summary, the paper's figures and the side-by-side table ([`simulate`]);
+//!   time series, summary, the paper's figures and the side-by-side table (`cli/simulate.rs`);
 //! * `drilltwin run` — the live soft sensor on a built-in synthetic rig stream: a kernel child
-//!   process (restarted if it dies) plus the host ([`run`](mod@run));
-//! * `drilltwin kernel` — the kernel-runner process ([`kernel`]);
-//! * `drilltwin host` — stream a CSV file or a WITS0 feed to a kernel ([`host`]);
-//! * `drilltwin synth` — write a synthetic rig stream with its truth ([`synth`]);
-//! * `drilltwin replay` / `drilltwin export` — re-run or export a recording ([`replay`],
-//!   [`export`]);
-//! * `drilltwin evaluate` — estimator vs open loop against synthetic truth ([`evaluate`]);
+//!   process (restarted if it dies) plus the host (`cli/run.rs`);
+//! * `drilltwin kernel` — the kernel-runner process (`cli/kernel.rs`);
+//! * `drilltwin host` — stream a CSV file or a WITS0 feed to a kernel (`cli/host.rs`);
+//! * `drilltwin synth` — write a synthetic rig stream with its truth (`cli/synth.rs`);
+//! * `drilltwin replay` / `drilltwin export` — re-run or export a recording (`cli/replay.rs`,
+//!   `cli/export.rs`);
+//! * `drilltwin evaluate` — estimator vs open loop against synthetic truth (`cli/evaluate.rs`);
 //! * `drilltwin bench step|ipc` — step-time distribution (both solvers, paper + contact case) and
-//!   IPC round trip ([`bench`]).
+//!   IPC round trip (`cli/bench.rs`).
 //!
 //! Exit codes: 0 success, 2 bad configuration or arguments, 1 any other failure.
 

@@ -84,7 +84,7 @@ where
 
 /// A deterministic stand-in for the twin: the bit speed follows the surface speed through a
 /// first-order lag `τ`, the bit torque is `μ·WOB`, optionally with a busy-wait per step to
-/// emulate a slow kernel. Used by the tests and by [`crate::live::measure_round_trip`].
+/// emulate a slow kernel. Used by the tests and by [`crate::bench::ipc::measure_round_trip`].
 #[derive(Debug, Clone)]
 pub struct LagStepper {
     dt_s: f64,

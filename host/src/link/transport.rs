@@ -26,7 +26,7 @@
 //! none arrived for `peer_timeout` (defaults 50 ms / 500 ms, well inside the 1 s requirement).
 //! On a timeout the side calls `try_cleanup_dead_nodes`, which removes a SIGKILLed peer's stale
 //! ports from the services (iceoryx2's file-lock monitoring tells dead from alive). A clean
-//! shutdown announces itself with [`peer_state::STOPPING`]/[`peer_state::FINISHED`], so the peer
+//! shutdown announces itself with [`drilltwin_shared::wire::peer_state::STOPPING`]/[`drilltwin_shared::wire::peer_state::FINISHED`], so the peer
 //! does not have to wait for the timeout.
 //!
 //! # Stale resources

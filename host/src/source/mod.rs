@@ -4,7 +4,7 @@
 //!
 //! | `--input` / use | source |
 //! |---|---|
-//! | `FILE.csv` (any path) | a CSV file ([`file`], [`crate::ingest::csv`]), replayed per `--pace` ([`pace`]) |
+//! | `FILE.csv` (any path) | a CSV file ([`file`](mod@file), [`crate::ingest::csv`]), replayed per `--pace` ([`pace`]) |
 //! | `wits0:tcp://HOST:PORT` | WITS0 from a TCP server (we connect; [`wits0_link`]) |
 //! | `wits0:listen://ADDR:PORT` | WITS0 from the first client that connects to us |
 //! | `wits0:-` | WITS0 on stdin |
@@ -17,7 +17,7 @@
 //! channel, so a slow kernel back-pressures the producer rather than growing memory.
 //!
 //! Before anything is sent, samples with a non-finite or backwards time are rejected at the
-//! source and counted with their reason ([`SourceStats`], [`TimeGate`]), so the kernel never
+//! source and counted with their reason ([`SourceStats`], `TimeGate`), so the kernel never
 //! has to.
 
 use std::path::PathBuf;
@@ -47,7 +47,7 @@ pub enum Pull {
     Done,
 }
 
-/// A non-blocking sample source for [`run_host_source`]: a live feed or a paced replay must
+/// A non-blocking sample source for [`crate::link::host_end::run_host_source`]: a live feed or a paced replay must
 /// never block the host loop (heartbeats, estimates, liveness run in the same loop).
 pub trait SampleSource {
     /// The next sample, if one is available now.

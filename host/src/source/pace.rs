@@ -1,6 +1,6 @@
 //! How fast a file is replayed (`--pace`: rig time, a multiple of it, or as fast as the kernel
 //! consumes) and the time gate in front of it: [`PacedSource`] paces any iterator of samples on
-//! their time stamps and rejects non-finite or backwards times ([`super::TimeGate`]).
+//! their time stamps and rejects non-finite or backwards times (`TimeGate`, in `source/mod.rs`).
 
 use std::time::{Duration, Instant};
 

@@ -25,7 +25,7 @@
 //!
 //! [`SynthStream`] produces the samples lazily (it owns the twin; build it on a thread with a
 //! big stack, [`crate::twin_any::TWIN_STACK_BYTES`]); [`spawn`] runs it on such a thread and
-//! hands the samples over a bounded channel; [`write_csv`] / [`write_wits0`] write them with
+//! hands the samples over a bounded channel; [`write`](fn@write) writes them (CSV or WITS0) with
 //! the ingest writers, so what `synth` writes, `host` reads.
 
 use std::cell::RefCell;
@@ -318,7 +318,7 @@ pub fn spawn(
     Ok(rx)
 }
 
-/// Output format of [`write`].
+/// Output format of [`write`](fn@write).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
     /// CSV ([`crate::ingest::csv::WRITER_COLUMNS`] + [`TRUTH_COLUMNS`]).
@@ -340,7 +340,7 @@ impl Format {
     }
 }
 
-/// What [`write`] wrote.
+/// What [`write`](fn@write) wrote.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct SynthSummary {
     /// Samples written.

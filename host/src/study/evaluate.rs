@@ -1,7 +1,7 @@
 //! `drilltwin evaluate`: how well the twin estimates the bit from surface data, with the online
 //! estimator (kernel `observer`) and open loop (docs/estimation.md).
 //!
-//! For each case a truth twin ([`crate::synth`]) is made with hidden parameters drawn from the
+//! For each case a truth twin ([`crate::source::synth`]) is made with hidden parameters drawn from the
 //! issue's ranges ([`Hidden::draw`]), with or without the impact tool, and optionally a model
 //! mismatch the estimating twin does not share (element count, lumped mass, contact stiffness).
 //! Its surface channels (speed, torque, hook load, WOB set-point, tool state) with sensor noise

@@ -1,4 +1,4 @@
-//! CSV surface data: a reader (header-named channels with units → [`SurfaceSample`]s in SI) and
+//! CSV surface data: a reader (header-named channels with units → [`drilltwin_shared::SurfaceSample`]s in SI) and
 //! a writer whose output the reader reads back.
 //!
 //! # Column rule
@@ -46,8 +46,8 @@
 //! line break belongs to the field. The over-long record counts as one skipped row
 //! ([`CsvStats::rows_skipped`]); the rows after it are not read.
 //!
-//! Files: the header rule and the mapping file ([`mapping`]), the reader ([`reader`]) with its
-//! hostile-input guard ([`line_bound`]), the writer ([`writer`]); the errors are here.
+//! Files: the header rule and the mapping file (`mapping.rs`), the reader (`reader.rs`) with
+//! its hostile-input guard (`line_bound.rs`), the writer (`writer.rs`); the errors are here.
 
 use thiserror::Error;
 

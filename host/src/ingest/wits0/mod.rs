@@ -1,10 +1,10 @@
-//! WITS Level 0: a streaming parser (rig feed → [`Frame`] → partial [`SurfaceSample`] update)
+//! WITS Level 0: a streaming parser (rig feed → [`Frame`] → partial [`drilltwin_shared::SurfaceSample`] update)
 //! and a writer (sample → frame), see `shared/notes/RIG-DATA.md` §3.1.
 //!
 //! A frame is `&&`, then data lines `RRII<value>` (2-digit record, 2-digit item, ASCII value),
 //! then `!!`, each line ended by CR LF or LF. The parser is incremental: [`Wits0Parser::feed`]
 //! takes byte chunks split anywhere (TCP reads, stdin, file blocks) and yields each frame as
-//! soon as its `!!` line is complete. [`Wits0Reader`] wraps any [`Read`].
+//! soon as its `!!` line is complete. [`Wits0Reader`] wraps any [`std::io::Read`].
 //!
 //! Robustness rules:
 //! * Item codes are mapped to channels with units by an [`ItemMap`] (default
@@ -27,9 +27,9 @@
 //! 30 s) belongs to the TCP client; DATE/TIME items (0105/0106) are not decoded — the caller
 //! stamps frames with its own clock.
 //!
-//! Files: the item map ([`items`]), the frame parser's state machine ([`parser`]), the reader
-//! over any [`Read`] ([`reader`]), the writer ([`writer`]); the configuration, the errors and
-//! the counters are here.
+//! Files: the item map (`items.rs`), the frame parser's state machine (`parser.rs`), the
+//! reader over any [`std::io::Read`] (`reader.rs`), the writer (`writer.rs`); the
+//! configuration, the errors and the counters are here.
 
 use thiserror::Error;
 
