@@ -36,26 +36,14 @@ fn hundred_thousand_samples_end_to_end_bit_identical_to_in_process() {
     let rec = dir.path().join("run.rec");
     let out = dir.path().join("est.csv");
     let t0 = Instant::now();
-    let mut h = Proc::spawn(
-        "host",
-        &[
-            "host",
-            "--input",
-            csv.to_str().unwrap(),
-            "--pace",
-            "max",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--instance",
-            inst,
-            "--record",
-            rec.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ],
-        None,
-    );
+    let mut args = host_args(inst, csv.to_str().unwrap(), cfg.to_str().unwrap(), "max");
+    args.extend([
+        "--record",
+        rec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let mut h = Proc::spawn("host", &args, None);
     let st = h.wait(T);
     let wall = t0.elapsed();
     let acc = accounting(&h);
@@ -239,24 +227,9 @@ fn sigterm_and_sigint_end_host_and_kernel_cleanly_and_leave_nothing_stale() {
         .enumerate()
     {
         let rec = dir.path().join(format!("h{i}.rec"));
-        let mut h = Proc::spawn(
-            name,
-            &[
-                "host",
-                "--input",
-                csv.to_str().unwrap(),
-                "--pace",
-                "x4",
-                "--config",
-                cfg.to_str().unwrap(),
-                "--instance",
-                inst,
-                "--record",
-                rec.to_str().unwrap(),
-                "--quiet",
-            ],
-            None,
-        );
+        let mut args = host_args(inst, csv.to_str().unwrap(), cfg.to_str().unwrap(), "x4");
+        args.extend(["--record", rec.to_str().unwrap()]);
+        let mut h = Proc::spawn(name, &args, None);
         h.wait_line("connected to kernel", T);
         std::thread::sleep(Duration::from_millis(800));
         h.signal(sig);
@@ -468,24 +441,9 @@ fn a_recording_replays_bit_identically_with_the_kernel_options_it_recorded() {
         None,
     );
     let rec = dir.path().join("r.rec");
-    let mut h = Proc::spawn(
-        "host",
-        &[
-            "host",
-            "--input",
-            csv.to_str().unwrap(),
-            "--pace",
-            "max",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--instance",
-            inst,
-            "--record",
-            rec.to_str().unwrap(),
-            "--quiet",
-        ],
-        None,
-    );
+    let mut args = host_args(inst, csv.to_str().unwrap(), cfg.to_str().unwrap(), "max");
+    args.extend(["--record", rec.to_str().unwrap()]);
+    let mut h = Proc::spawn("host", &args, None);
     assert!(h.wait(T).success(), "{}", h.stderr_text());
     k.term();
     let r = record::read(&rec).unwrap();

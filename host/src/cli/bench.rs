@@ -102,23 +102,25 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
                 eccentricity_mm: a.eccentricity_mm,
                 no_contact: a.no_contact,
             })?;
-            if a.json {
-                println!("{}", serde_json::to_string(&r)?);
-            } else {
-                print!("{r}");
-            }
+            print(&r, a.json)?;
         }
         BenchCommand::Ipc(a) => {
             let r = run_ipc_bench(&IpcBenchOptions {
                 samples: a.samples,
                 spin_us: a.spin_us,
             })?;
-            if a.json {
-                println!("{}", serde_json::to_string(&r)?);
-            } else {
-                print!("{r}");
-            }
+            print(&r, a.json)?;
         }
+    }
+    Ok(())
+}
+
+/// Print a report as one JSON object or as its text form.
+fn print<R: serde::Serialize + std::fmt::Display>(r: &R, json: bool) -> anyhow::Result<()> {
+    if json {
+        println!("{}", serde_json::to_string(r)?);
+    } else {
+        print!("{r}");
     }
     Ok(())
 }
