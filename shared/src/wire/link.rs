@@ -3,11 +3,9 @@
 //! ([`Heartbeat`], [`role`], [`peer_state`]), and the runner options that shape the estimates
 //! ([`Interpolation`], [`RunnerOptions`]).
 
+// The derive macro and the trait it expands to (one name, two namespaces), from `super`.
 #[cfg(feature = "iceoryx2")]
-use iceoryx2_bb_derive_macros::ZeroCopySend;
-// The derive expands to an unqualified `ZeroCopySend::...`, so the trait must be in scope.
-#[cfg(feature = "iceoryx2")]
-use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
+use super::ZeroCopySend;
 
 use super::Estimate;
 use crate::config::CONFIG_BLOB_MAX;

@@ -15,6 +15,9 @@
 //! Units are SI and carried in every field name (`bit_torque_nm`, `surface_speed_rad_s`).
 
 #[cfg(feature = "iceoryx2")]
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+// The derive expands to an unqualified `ZeroCopySend::...`, so the trait must be in scope.
+#[cfg(feature = "iceoryx2")]
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 pub mod link;

@@ -4,11 +4,9 @@
 
 use serde::{Deserialize, Serialize};
 
+// The derive macro and the trait it expands to (one name, two namespaces), from `super`.
 #[cfg(feature = "iceoryx2")]
-use iceoryx2_bb_derive_macros::ZeroCopySend;
-// The derive expands to an unqualified `ZeroCopySend::...`, so the trait must be in scope.
-#[cfg(feature = "iceoryx2")]
-use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
+use super::ZeroCopySend;
 
 /// Per-channel validity bits (which fields of a sample/input carry a real measurement).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
