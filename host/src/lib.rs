@@ -16,7 +16,9 @@
 //! * [`record`] — recordings: the format, [`record::RecordWriter`], [`record::RecordReader`],
 //!   [`record::replay`] (re-run and compare every field), [`record::export_csv`];
 //! * [`study`] — spectra and the paper's metrics, figures and table, the estimator against
-//!   hidden-parameter truth (`evaluate`), the twin against the truth of a synthetic run;
+//!   hidden-parameter truth (`evaluate`), the twin against the truth of a synthetic run, and
+//!   [`study::tnd`]: static soft-string torque and drag over the configured survey and hole,
+//!   the broomstick chart and the overlay friction fit (`tnd`);
 //! * [`bench`](mod@bench) — the step-time and IPC round-trip benchmarks (`bench step|ipc`).
 //!
 //! # The live link and its ends
@@ -33,6 +35,7 @@
 //!   implementation (CSV file, WITS0 link, synthetic stream, iterator; the fault injector as a
 //!   pure wrapper, a testing aid);
 //! * [`config_file`] — TOML configuration files, the embedded commented default, BHA variants;
+//!   [`survey_file`] — a well survey from CSV (`well.survey_file`);
 //! * [`ingest`] — rig feeds (CSV, WITS0) → `SurfaceSample`s in SI, units converted once;
 //! * [`resample`] — rig time → one input per fixed step;
 //! * [`twin_any`] — a twin of any compiled size, the one place `sim.elements` meets them;
@@ -69,5 +72,6 @@ pub mod session;
 pub mod simulate;
 pub mod source;
 pub mod study;
+pub mod survey_file;
 pub mod sys;
 pub mod twin_any;

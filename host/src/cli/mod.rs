@@ -15,7 +15,9 @@
 //!   `cli/export.rs`);
 //! * `drilltwin evaluate` — estimator vs open loop against synthetic truth (`cli/evaluate.rs`);
 //! * `drilltwin bench step|ipc` — step-time distribution (both solvers, paper + contact case) and
-//!   IPC round trip (`cli/bench.rs`).
+//!   IPC round trip (`cli/bench.rs`);
+//! * `drilltwin tnd` — static soft-string torque and drag over the configured survey: the
+//!   broomstick chart, CSV, overlay friction fit (`cli/tnd.rs`).
 //!
 //! Exit codes: 0 success, 2 bad configuration or arguments, 1 any other failure.
 
@@ -34,6 +36,7 @@ mod replay;
 mod run;
 mod simulate;
 mod synth;
+mod tnd;
 
 /// drilltwin — an onboard digital twin of a rotating drill string.
 #[derive(Debug, Parser)]
@@ -73,6 +76,10 @@ pub enum Command {
     Replay(replay::Args),
     /// Export a recording's estimates.
     Export(export::Args),
+    /// Torque and drag (soft string, static) over the configured survey, hole and string: hook
+    /// load and surface torque vs bit depth for a list of friction factors (broomstick chart,
+    /// CSV); `--overlay` fits the friction factor to measured hook loads.
+    Tnd(tnd::Args),
 }
 
 /// Run the command line; returns the process exit code.
@@ -105,5 +112,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Evaluate(a) => evaluate::run(a),
         Command::Replay(a) => replay::run(a),
         Command::Export(a) => export::run(a),
+        Command::Tnd(a) => tnd::run(a),
     }
 }

@@ -17,9 +17,9 @@
 //! | 1 (+ 13) | runner options present (1) or not (0); if present: u8 interpolation ([`Interpolation::code`]: 1 hold, 2 linear, 0 unknown), u32 publish interval in steps, u64 `f64::to_bits` of the gap that re-anchors the grid, s ([`RunnerOptions`]) |
 //! | 4 | CRC32 of the header bytes after the magic, up to and including the previous field |
 //!
-//! Version 1 (no runner options) and 2 (runner options, `Estimate` v1) files are refused with
-//! [`RecordError::UnsupportedVersion`]: their payloads use the layouts from before the
-//! estimator (see [`FORMAT_VERSION_V1`]).
+//! Version 1 (no runner options), 2 (runner options, `Estimate` v1) and 3 (config without the
+//! well path) files are refused with [`RecordError::UnsupportedVersion`]: their payloads use
+//! older layouts (see [`FORMAT_VERSION_V1`], [`FORMAT_VERSION`]).
 //! The wait strategy (busy-poll, spin-then-block) is not recorded: it changes when estimates
 //! arrive, never their values.
 //!
@@ -55,8 +55,11 @@ pub use writer::{FlushPolicy, RecordWriter, Recorder};
 /// The first 8 bytes of every recording.
 pub const MAGIC: [u8; 8] = *b"DTWINREC";
 /// The format version this build writes and reads: 3 = runner options in the header, records
-/// with `Estimate` v2 (the estimator fields) and a config with the `[estimator]` section.
-pub const FORMAT_VERSION: u16 = 3;
+/// with `Estimate` v2 (the estimator fields) and a config with the `[estimator]` section; 4 =
+/// the same header and records with a config holding the well path (`well.survey`,
+/// `well.hole`, `linear_mass_kg_m`), whose postcard layout a version-3 config blob does not
+/// have.
+pub const FORMAT_VERSION: u16 = 4;
 /// The oldest format whose header layout this build still parses: 1 (no runner options).
 /// Versions 1 and 2 parse but are refused ([`RecordError::UnsupportedVersion`]): their records
 /// and config blobs are postcard of the older `Estimate` / `Config` layouts, which this build

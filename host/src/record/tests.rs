@@ -373,7 +373,13 @@ fn version_3_keeps_the_runner_options_and_older_versions_are_refused() {
     assert_eq!(h1.encode().unwrap(), v1, "v1 encoding is unchanged");
     let mut h2 = header().with_runner(Some(runner));
     h2.version = 2;
-    for (old, bytes) in [(1u16, v1), (2, h2.encode().unwrap())] {
+    let mut h3 = header().with_runner(Some(runner));
+    h3.version = 3;
+    for (old, bytes) in [
+        (1u16, v1),
+        (2, h2.encode().unwrap()),
+        (3, h3.encode().unwrap()),
+    ] {
         match RecordReader::new(&bytes[..]) {
             Err(e @ RecordError::UnsupportedVersion { found, supported }) => {
                 assert_eq!((found, supported), (old, FORMAT_VERSION));
