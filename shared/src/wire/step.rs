@@ -1,0 +1,332 @@
+//! What the kernel consumes and produces each fixed step: [`SurfaceInput`] (the surface state at
+//! the step's end time) and [`Estimate`] (the twin's output, SI), with its [`Health`] and
+//! [`EstimatorFlags`] bits and the one list of its fields ([`Estimate::FIELD_NAMES`],
+//! [`Estimate::fields`]).
+
+use serde::{Deserialize, Serialize};
+
+// The derive macro and the trait it expands to (one name, two namespaces), from `super`.
+#[cfg(feature = "iceoryx2")]
+use super::ZeroCopySend;
+
+use super::Channels;
+
+/// What the kernel consumes each fixed step: the surface state at the step's end time.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(
+    feature = "iceoryx2",
+    derive(ZeroCopySend),
+    type_name("drilltwin.SurfaceInput.v1")
+)]
+#[repr(C)]
+pub struct SurfaceInput {
+    /// Rig time of this input, s.
+    pub time_s: f64,
+    /// Top-drive speed (commanded or measured), rad/s.
+    pub surface_speed_rad_s: f64,
+    /// WOB set-point W0, N.
+    pub wob_setpoint_n: f64,
+    /// Measured surface torque, N·m (used by the estimator when its channel is valid).
+    pub surface_torque_nm: f64,
+    /// Measured hook load, N (used by the estimator when its channel is valid).
+    pub hook_load_n: f64,
+    /// Which channels are valid ([`Channels`] bits).
+    pub valid: Channels,
+    /// Impact tool running (1) or not (0).
+    pub tool_on: u8,
+    /// Explicit padding (keeps the layout free of implicit padding bytes).
+    pub _pad: [u8; 3],
+}
+
+impl SurfaceInput {
+    /// An input with every channel valid.
+    pub fn new(time_s: f64, surface_speed_rad_s: f64, wob_setpoint_n: f64, tool_on: bool) -> Self {
+        Self {
+            time_s,
+            surface_speed_rad_s,
+            wob_setpoint_n,
+            surface_torque_nm: 0.0,
+            hook_load_n: 0.0,
+            valid: Channels(Channels::SPEED | Channels::WOB | Channels::TOOL),
+            tool_on: tool_on as u8,
+            _pad: [0; 3],
+        }
+    }
+}
+
+/// Health bits on an [`Estimate`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[repr(transparent)]
+pub struct Health(pub u32);
+
+impl Health {
+    /// At least one input field was present but not plausible (non-finite, out of range) and was
+    /// rejected; the last good value was held.
+    pub const INPUT_REJECTED: u32 = 1 << 0;
+    /// The solver hit its sweep bound before the tolerance; the last iterate was accepted.
+    pub const NOT_CONVERGED: u32 = 1 << 1;
+    /// The state became non-finite; the twin was reset to its defined recovery state.
+    pub const STATE_RECOVERED: u32 = 1 << 2;
+    /// Input time was non-finite or went backwards (the last good time is held). A finite time
+    /// that stays behind the held one for 64 consecutive steps (`TIME_REANCHOR_STEPS` in the
+    /// kernel) becomes the new time base and is accepted again.
+    pub const HELD_TIME: u32 = 1 << 3;
+    /// Surface speed not used this step (invalid or rejected); last good value held.
+    pub const HELD_SPEED: u32 = 1 << 4;
+    /// WOB set-point not used this step; last good value held.
+    pub const HELD_WOB: u32 = 1 << 5;
+    /// Surface torque not used; last good value held.
+    pub const HELD_TORQUE: u32 = 1 << 6;
+    /// Hook load not used; last good value held.
+    pub const HELD_HOOK_LOAD: u32 = 1 << 7;
+    /// Tool state not used; last good value held.
+    pub const HELD_TOOL: u32 = 1 << 8;
+    /// The bit is off bottom (bit force zero).
+    pub const BIT_OFF_BOTTOM: u32 = 1 << 9;
+    /// At least one node is in contact with the wellbore.
+    pub const CONTACT: u32 = 1 << 10;
+    /// The stick–slip severity window is not full yet (after the start or a state recovery):
+    /// `severity` covers less than `sim.severity_window_s` and is not comparable with a full
+    /// window's (a start-up transient reads as a large severity). A state, not a fault.
+    pub const SEVERITY_WINDOW_FILLING: u32 = 1 << 11;
+
+    /// Every bit that reports on the input rather than on the physics: a rejected value, and
+    /// each held channel (time, speed, WOB, torque, hook load, tool).
+    pub const INPUT_MASK: u32 = Self::INPUT_REJECTED
+        | Self::HELD_TIME
+        | Self::HELD_SPEED
+        | Self::HELD_WOB
+        | Self::HELD_TORQUE
+        | Self::HELD_HOOK_LOAD
+        | Self::HELD_TOOL;
+
+    /// Is `bit` set?
+    pub const fn has(self, bit: u32) -> bool {
+        self.0 & bit != 0
+    }
+}
+
+/// The twin's estimate after one step (SI units).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(
+    feature = "iceoryx2",
+    derive(ZeroCopySend),
+    type_name("drilltwin.Estimate.v2")
+)]
+#[repr(C)]
+pub struct Estimate {
+    /// Twin time at the end of the step, s.
+    pub time_s: f64,
+    /// Time stamp of the input this step consumed, s.
+    pub input_time_s: f64,
+    /// Measured top-drive speed accepted this step (the held value if the sample's was
+    /// rejected), rad/s. The twin's top node turns at this plus `speed_correction_rad_s`.
+    pub surface_speed_rad_s: f64,
+    /// Speed at the top of the HWDP, rad/s.
+    pub hwdp_top_speed_rad_s: f64,
+    /// Speed at the top of the BHA (first collar), rad/s.
+    pub bha_top_speed_rad_s: f64,
+    /// Bit speed, rad/s.
+    pub bit_speed_rad_s: f64,
+    /// Bit angular acceleration, rad/s².
+    pub bit_angular_accel_rad_s2: f64,
+    /// Bit twist relative to the wellhead (θ_bit − θ_top), rad.
+    pub bit_twist_rad: f64,
+    /// Bit–rock torque (positive resists rotation), N·m.
+    pub bit_torque_nm: f64,
+    /// Bit axial force (weight on bit at the bit), N.
+    pub bit_force_n: f64,
+    /// Bit axial velocity (positive down), m/s.
+    pub bit_axial_velocity_m_s: f64,
+    /// Computed surface torque (top-drive reaction), N·m.
+    pub surface_torque_nm: f64,
+    /// Computed hook load (top axial reaction), N.
+    pub hook_load_n: f64,
+    /// Largest wellbore contact normal force along the string, N.
+    pub max_contact_force_n: f64,
+    /// Measured depth of that contact, m (0 when no contact).
+    pub max_contact_depth_m: f64,
+    /// Stick–slip severity over the sliding window: (max − min) / (2·mean) of bit speed.
+    pub severity: f64,
+    /// Final sweep increment relative to the step increment (MODEL.md §8.2).
+    pub residual: f64,
+    /// Surface-torque innovation e = T_measured − T_twin used this step, N·m (0 when the torque
+    /// channel was not used). docs/estimation.md.
+    pub torque_innovation_nm: f64,
+    /// Estimate quality: RMS of the torque innovation over `estimator.innovation_window_s`, N·m.
+    pub torque_innovation_rms_nm: f64,
+    /// Hook-load innovation H_measured − H_twin, low-passed over the innovation window, N.
+    pub hook_load_innovation_n: f64,
+    /// Top-speed correction δ of the observer (twin top speed − measured surface speed), rad/s.
+    pub speed_correction_rad_s: f64,
+    /// Adapted scale on the bit–rock friction coefficients μ_c and μ_s (1 = as configured).
+    pub friction_scale: f64,
+    /// Adapted WOB offset added to the WOB set-point, N.
+    pub wob_offset_n: f64,
+    /// Health bits ([`Health`]).
+    pub health: Health,
+    /// Sweeps (node iteration) or iterations (direct) used this step.
+    pub sweeps: u32,
+    /// Bit stuck (1) or slipping (0).
+    pub stuck: u8,
+    /// Estimator state bits ([`EstimatorFlags`]).
+    pub estimator: u8,
+    /// Explicit padding.
+    pub _pad: [u8; 6],
+}
+
+/// Number of `f64` fields of [`Estimate`].
+pub const ESTIMATE_F64_FIELDS: usize = 23;
+/// Number of integer fields of [`Estimate`]: `health`, `sweeps`, `stuck`, `estimator`.
+pub const ESTIMATE_INT_FIELDS: usize = 4;
+/// Number of fields of [`Estimate`] (the padding is not a field).
+pub const ESTIMATE_FIELDS: usize = ESTIMATE_F64_FIELDS + ESTIMATE_INT_FIELDS;
+
+impl Estimate {
+    /// The name of every field, in declaration order: the [`Estimate::f64_fields`] first, then
+    /// the [`Estimate::int_fields`]. Index `i` names `fields()[i]`. With [`Estimate::fields`]
+    /// this is the one list that comparisons (`drilltwin replay`) and display tables (the
+    /// host's CSV columns) iterate, so a new field cannot be missed; the host tests that the
+    /// names and the values match the struct's own (serde) field names.
+    pub const FIELD_NAMES: [&'static str; ESTIMATE_FIELDS] = [
+        "time_s",
+        "input_time_s",
+        "surface_speed_rad_s",
+        "hwdp_top_speed_rad_s",
+        "bha_top_speed_rad_s",
+        "bit_speed_rad_s",
+        "bit_angular_accel_rad_s2",
+        "bit_twist_rad",
+        "bit_torque_nm",
+        "bit_force_n",
+        "bit_axial_velocity_m_s",
+        "surface_torque_nm",
+        "hook_load_n",
+        "max_contact_force_n",
+        "max_contact_depth_m",
+        "severity",
+        "residual",
+        "torque_innovation_nm",
+        "torque_innovation_rms_nm",
+        "hook_load_innovation_n",
+        "speed_correction_rad_s",
+        "friction_scale",
+        "wob_offset_n",
+        "health",
+        "sweeps",
+        "stuck",
+        "estimator",
+    ];
+
+    /// Every `f64` field, in declaration order: the one list that finiteness checks (the
+    /// kernel's recovery, the fuzz targets, the tests) iterate, so a new field cannot be missed.
+    pub fn f64_fields(&self) -> [f64; ESTIMATE_F64_FIELDS] {
+        [
+            self.time_s,
+            self.input_time_s,
+            self.surface_speed_rad_s,
+            self.hwdp_top_speed_rad_s,
+            self.bha_top_speed_rad_s,
+            self.bit_speed_rad_s,
+            self.bit_angular_accel_rad_s2,
+            self.bit_twist_rad,
+            self.bit_torque_nm,
+            self.bit_force_n,
+            self.bit_axial_velocity_m_s,
+            self.surface_torque_nm,
+            self.hook_load_n,
+            self.max_contact_force_n,
+            self.max_contact_depth_m,
+            self.severity,
+            self.residual,
+            self.torque_innovation_nm,
+            self.torque_innovation_rms_nm,
+            self.hook_load_innovation_n,
+            self.speed_correction_rad_s,
+            self.friction_scale,
+            self.wob_offset_n,
+        ]
+    }
+
+    /// Every integer field, in declaration order: `health` (bits), `sweeps`, `stuck`,
+    /// `estimator` (bits).
+    pub fn int_fields(&self) -> [u32; ESTIMATE_INT_FIELDS] {
+        [
+            self.health.0,
+            self.sweeps,
+            u32::from(self.stuck),
+            u32::from(self.estimator),
+        ]
+    }
+
+    /// Every field as an `f64` (the integers converted exactly), in the order of
+    /// [`Estimate::FIELD_NAMES`]. Two estimates are bit-identical iff these are, bit for bit.
+    pub fn fields(&self) -> [f64; ESTIMATE_FIELDS] {
+        let mut out = [0.0; ESTIMATE_FIELDS];
+        for (o, v) in out.iter_mut().zip(self.f64_fields()) {
+            *o = v;
+        }
+        for (o, v) in out
+            .iter_mut()
+            .skip(ESTIMATE_F64_FIELDS)
+            .zip(self.int_fields())
+        {
+            *o = f64::from(v);
+        }
+        out
+    }
+}
+
+// The f64 fields plus health (4), sweeps (4), stuck, estimator and the padding (8): a new
+// field of any type breaks this and must be added to `f64_fields` if it is an f64.
+const _: () =
+    assert!(core::mem::size_of::<Estimate>() == ESTIMATE_F64_FIELDS * 8 + 4 + 4 + 1 + 1 + 6);
+
+/// Bits of [`Estimate::estimator`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EstimatorFlags;
+
+impl EstimatorFlags {
+    /// The estimator is enabled in the configuration.
+    pub const ENABLED: u8 = 1 << 0;
+    /// The torque innovation RMS is above `estimator.quality_threshold_knm`.
+    pub const POOR_QUALITY: u8 = 1 << 1;
+    /// The torque channel was not used this step (invalid, rejected or implausible innovation):
+    /// no injection, friction adaptation frozen.
+    pub const TORQUE_UNUSED: u8 = 1 << 2;
+    /// The hook-load channel was not used this step: WOB-offset adaptation frozen.
+    pub const HOOK_UNUSED: u8 = 1 << 3;
+    /// The top-speed correction is saturated at `estimator.max_speed_correction_rpm`.
+    pub const SATURATED: u8 = 1 << 4;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn estimate_field_names_are_unique_and_name_the_values() {
+        let names = Estimate::FIELD_NAMES;
+        for (i, a) in names.iter().enumerate() {
+            assert!(!names[i + 1..].contains(a), "{a} twice");
+        }
+        let e = Estimate {
+            input_time_s: 3.5,
+            friction_scale: 1.25,
+            health: Health(Health::CONTACT),
+            sweeps: 7,
+            stuck: 1,
+            estimator: EstimatorFlags::SATURATED,
+            ..Estimate::default()
+        };
+        let f = e.fields();
+        let at = |n: &str| f[names.iter().position(|x| *x == n).unwrap()];
+        assert_eq!(at("input_time_s"), 3.5);
+        assert_eq!(at("friction_scale"), 1.25);
+        assert_eq!(at("health"), f64::from(Health::CONTACT));
+        assert_eq!(at("sweeps"), 7.0);
+        assert_eq!(at("stuck"), 1.0);
+        assert_eq!(at("estimator"), f64::from(EstimatorFlags::SATURATED));
+        assert_eq!(f[..ESTIMATE_F64_FIELDS], e.f64_fields());
+    }
+}

@@ -1,0 +1,17 @@
+//! Physics of the twin against analytic results and the paper's case: modes and wave travel
+//! times ([`validation_analytic`]), the time-step fidelity of the default dt ([`dt_fidelity`]),
+//! the online estimator ([`estimator`]), and the return to the regime after off-nominal input
+//! ([`mixed_recovery`]); the well path by minimum curvature ([`well_path`]), static torque and
+//! drag against closed forms ([`tnd_analytic`]), and the twin against the truth simulator of
+//! another model family ([`truth_family`]). One test binary; each file is a module.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod dt_fidelity;
+mod estimator;
+mod mixed_recovery;
+mod tnd_analytic;
+mod truth_family;
+mod validation_analytic;
+mod well_path;
