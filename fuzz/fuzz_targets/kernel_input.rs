@@ -76,7 +76,7 @@ fuzz_target!(|data: &[u8]| {
         let dt = twin.dt();
         // The held input at construction: speed 0 (rest) or the operating speed (steady).
         let mut held = SurfaceInput::new(0.0, twin.estimate().surface_speed_rad_s, 0.0, false);
-        held.valid = Channels::all();
+        held.valid = Channels(Channels::MEASURED);
         let mut oracle = InputOracle::new(held, lim);
         let mut clock = 0.0f64;
         let mut steps = 0u64;
@@ -112,7 +112,7 @@ fuzz_target!(|data: &[u8]| {
         for k in 1..=u64::from(TIME_REANCHOR_STEPS) + 1 {
             let mut good =
                 SurfaceInput::new(clock + k as f64 * dt, rpm_to_rad_s(120.0), 140e3, true);
-            good.valid = Channels::all();
+            good.valid = Channels(Channels::MEASURED);
             good.hook_load_n = 1.4e6;
             good.surface_torque_nm = 5e3;
             let e = twin.step(&good);

@@ -172,6 +172,14 @@ pub fn next_input(
         wob_setpoint_n: channel_value(b, 0.0, lim[1]),
         surface_torque_nm: channel_value(b, -lim[2], lim[2]),
         hook_load_n: channel_value(b, 0.0, lim[3]),
+        // The rig-state channels: not drawn from the data (their bits, 5–10, can be set by the
+        // valid byte: then NaN is rejected, which the oracle models).
+        bit_depth_m: f64::NAN,
+        hole_depth_m: f64::NAN,
+        block_position_m: f64::NAN,
+        flow_in_m3_s: f64::NAN,
+        speed_setpoint_rad_s: f64::NAN,
+        standpipe_pressure_pa: f64::NAN,
         valid,
         tool_on,
         _pad: [0; 3],

@@ -55,8 +55,8 @@ pub struct Resampler {
     stats: ResampleStats,
 }
 
-const CH_MASK: u32 =
-    Channels::SPEED | Channels::WOB | Channels::TORQUE | Channels::HOOK_LOAD | Channels::TOOL;
+/// The channels a sample passes on to the kernel: every channel of the wire.
+const CH_MASK: u32 = Channels::EVERY;
 
 impl Resampler {
     /// A resampler for step `dt_s`; gaps longer than `max_gap_s` re-anchor the grid.
@@ -139,6 +139,26 @@ impl Resampler {
                 if both & Channels::HOOK_LOAD != 0 {
                     u.hook_load_n = lerp(prev.hook_load_n, s.hook_load_n);
                 }
+                if both & Channels::DEPTH != 0 {
+                    u.bit_depth_m = lerp(prev.bit_depth_m, s.bit_depth_m);
+                }
+                if both & Channels::HOLE_DEPTH != 0 {
+                    u.hole_depth_m = lerp(prev.hole_depth_m, s.hole_depth_m);
+                }
+                if both & Channels::BLOCK_POSITION != 0 {
+                    u.block_position_m = lerp(prev.block_position_m, s.block_position_m);
+                }
+                if both & Channels::FLOW != 0 {
+                    u.flow_in_m3_s = lerp(prev.flow_in_m3_s, s.flow_in_m3_s);
+                }
+                if both & Channels::SPEED_SETPOINT != 0 {
+                    u.speed_setpoint_rad_s =
+                        lerp(prev.speed_setpoint_rad_s, s.speed_setpoint_rad_s);
+                }
+                if both & Channels::STANDPIPE_PRESSURE != 0 {
+                    u.standpipe_pressure_pa =
+                        lerp(prev.standpipe_pressure_pa, s.standpipe_pressure_pa);
+                }
             }
             out.push(u);
             self.stats.steps += 1;
@@ -155,6 +175,12 @@ fn to_input(time_s: f64, s: &SurfaceSample) -> SurfaceInput {
         wob_setpoint_n: s.wob_n,
         surface_torque_nm: s.surface_torque_nm,
         hook_load_n: s.hook_load_n,
+        bit_depth_m: s.bit_depth_m,
+        hole_depth_m: s.hole_depth_m,
+        block_position_m: s.block_position_m,
+        flow_in_m3_s: s.flow_in_m3_s,
+        speed_setpoint_rad_s: s.speed_setpoint_rad_s,
+        standpipe_pressure_pa: s.standpipe_pressure_pa,
         valid: Channels(s.valid.0 & CH_MASK),
         tool_on: s.tool_on,
         _pad: [0; 3],
@@ -219,6 +245,57 @@ mod tests {
                 .map(|u| u.surface_speed_rad_s)
                 .collect::<Vec<_>>(),
             [5.0, 9.0]
+        );
+    }
+
+    /// The rig-state channels (wire v2) reach the kernel input: interpolated like the others
+    /// when both neighbours carry them, held otherwise, with their valid bits; a channel missing
+    /// in the new sample is held from the previous one until the step that ends at the new one.
+    #[test]
+    fn rig_state_channels_reach_the_input() {
+        let rig = |seq: u64, t: f64, x: f64, valid: u32| SurfaceSample {
+            bit_depth_m: 3000.0 + x,
+            hole_depth_m: 3001.0 + x,
+            block_position_m: 20.0 - x,
+            flow_in_m3_s: 0.04 + 0.001 * x,
+            speed_setpoint_rad_s: 12.0 + x,
+            standpipe_pressure_pa: 2.0e7 + 1e5 * x,
+            valid: Channels(valid),
+            ..sample(seq, t, 1.0)
+        };
+        let every = Channels::EVERY;
+        let mut r = Resampler::new(0.25, Interpolation::Linear, 60.0);
+        let mut out = Vec::new();
+        r.push(&rig(0, 0.0, 0.0, every), &mut out);
+        r.push(&rig(1, 1.0, 4.0, every), &mut out);
+        assert_eq!(out.len(), 4);
+        let u = out[1];
+        assert_eq!(u.valid, Channels(every));
+        assert_eq!(
+            (u.bit_depth_m, u.hole_depth_m, u.block_position_m),
+            (3002.0, 3003.0, 18.0)
+        );
+        assert_eq!(u.speed_setpoint_rad_s, 14.0);
+        assert!((u.flow_in_m3_s - 0.042).abs() < 1e-15);
+        assert_eq!(u.standpipe_pressure_pa, 2.0e7 + 2e5);
+        // The new sample lacks the rig-state channels: held from the previous one, then gone.
+        out.clear();
+        r.push(
+            &rig(
+                2,
+                2.0,
+                8.0,
+                Channels::ALL & !Channels::DEPTH & !Channels::FLOW,
+            ),
+            &mut out,
+        );
+        assert_eq!(out.len(), 4);
+        assert_eq!(out[0].valid, Channels(every));
+        assert_eq!(out[0].block_position_m, 16.0, "held, not interpolated");
+        let last = out[3];
+        assert_eq!(
+            last.valid.0 & (Channels::RIG | Channels::DEPTH | Channels::FLOW),
+            0
         );
     }
 

@@ -119,7 +119,7 @@ fn measured(k: u64, t: f64, prev: &Estimate, tool: bool) -> SurfaceInput {
         + 400.0 * libm::sin(2.0 * core::f64::consts::PI * 0.3 * t)
         + (k % 5) as f64;
     i.hook_load_n = prev.hook_load_n - 6e3;
-    i.valid = Channels(Channels::ALL);
+    i.valid = Channels(Channels::MEASURED);
     i
 }
 

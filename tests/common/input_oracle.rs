@@ -6,6 +6,11 @@
 //!   value is `HELD_*` + `INPUT_REJECTED` (ranges: speed `0 ..= max`, WOB `0 ..= max`, torque
 //!   `−max ..= max`, hook load `0 ..= max`, from `[input]`);
 //! * the tool state is accepted as 0 or 1 only;
+//! * a rig-state channel (bit depth, hole depth, block position, flow, speed set-point,
+//!   standpipe pressure) with its valid bit is held if finite and in range (depths
+//!   `0 ..= MAX_DEPTH_M`, block `BLOCK_POSITION_RANGE_M`, flow `0 ..= MAX_FLOW_M3_S`, speed
+//!   set-point `0 ..= max speed`, pressure `0 ..= MAX_STANDPIPE_PRESSURE_PA`), else
+//!   `INPUT_REJECTED`; it has no `HELD_*` bit;
 //! * the time is accepted if finite and not behind the held time; a finite time that stays
 //!   behind for `TIME_REANCHOR_STEPS` consecutive steps (not going back further) becomes the
 //!   new time base.
@@ -15,7 +20,10 @@
 //! which is why it names the crates `drilltwin_kernel` / `drilltwin_shared` and not the root
 //! package's `drilltwin::…`.
 
-use drilltwin_kernel::twin::TIME_REANCHOR_STEPS;
+use drilltwin_kernel::twin::{
+    BLOCK_POSITION_RANGE_M, MAX_DEPTH_M, MAX_FLOW_M3_S, MAX_STANDPIPE_PRESSURE_PA,
+    TIME_REANCHOR_STEPS,
+};
 use drilltwin_shared::wire::{Channels, Health, SurfaceInput};
 
 /// Plausible-input limits in SI: speed, WOB, torque, hook load (as in the kernel's model).
@@ -88,6 +96,58 @@ impl InputOracle {
             lim[3],
             &mut held.hook_load_n,
         );
+        for (bit, v, lo, hi, slot) in [
+            (
+                Channels::DEPTH,
+                input.bit_depth_m,
+                0.0,
+                MAX_DEPTH_M,
+                &mut held.bit_depth_m,
+            ),
+            (
+                Channels::HOLE_DEPTH,
+                input.hole_depth_m,
+                0.0,
+                MAX_DEPTH_M,
+                &mut held.hole_depth_m,
+            ),
+            (
+                Channels::BLOCK_POSITION,
+                input.block_position_m,
+                BLOCK_POSITION_RANGE_M.0,
+                BLOCK_POSITION_RANGE_M.1,
+                &mut held.block_position_m,
+            ),
+            (
+                Channels::FLOW,
+                input.flow_in_m3_s,
+                0.0,
+                MAX_FLOW_M3_S,
+                &mut held.flow_in_m3_s,
+            ),
+            (
+                Channels::SPEED_SETPOINT,
+                input.speed_setpoint_rad_s,
+                0.0,
+                lim[0],
+                &mut held.speed_setpoint_rad_s,
+            ),
+            (
+                Channels::STANDPIPE_PRESSURE,
+                input.standpipe_pressure_pa,
+                0.0,
+                MAX_STANDPIPE_PRESSURE_PA,
+                &mut held.standpipe_pressure_pa,
+            ),
+        ] {
+            if input.valid.has(bit) {
+                if v.is_finite() && lo <= v && v <= hi {
+                    *slot = v;
+                } else {
+                    h |= Health::INPUT_REJECTED;
+                }
+            }
+        }
         if !input.valid.has(Channels::TOOL) {
             h |= Health::HELD_TOOL;
         } else if input.tool_on <= 1 {

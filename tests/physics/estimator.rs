@@ -57,7 +57,7 @@ fn open_loop_is_bit_identical() {
             let mut v = u;
             v.surface_torque_nm = 9e3 + 1e3 * (0.3 * t).sin();
             v.hook_load_n = 1.4e6;
-            v.valid = Channels::all();
+            v.valid = Channels(Channels::MEASURED);
             let a = off.step(&u);
             let b = on_no_channels.step(&u);
             let c = off_with_channels.step(&v);
@@ -101,10 +101,10 @@ fn bounded_on_bad_channels() {
             // positive feedback e = 0.5 T̂ that no rig has (it rings the mean-free injection).
             u.surface_torque_nm = truth.surface_torque_nm * 1.5 + 2e3 * rnd();
             u.hook_load_n = truth.hook_load_n + 5e3 * rnd();
-            u.valid = Channels::all();
+            u.valid = Channels(Channels::MEASURED);
             let phase = (k / 5000) % 4;
             match phase {
-                1 => u.valid = Channels(Channels::ALL & !Channels::TORQUE),
+                1 => u.valid = Channels(Channels::MEASURED & !Channels::TORQUE),
                 2 if k % 3 == 0 => u.surface_torque_nm = f64::NAN,
                 3 if k % 100 == 0 => u.hook_load_n = 1e12,
                 _ => {}

@@ -169,7 +169,7 @@ fn item() -> impl Strategy<Value = Item> {
         any::<bool>(),
         time(),
         [val(), val(), val(), val()],
-        prop_oneof![3 => Just(Channels::ALL), 1 => Just(0u32), 2 => any::<u32>()],
+        prop_oneof![3 => Just(Channels::MEASURED), 1 => Just(0u32), 2 => any::<u32>()],
         prop_oneof![3 => 0u8..=1, 1 => any::<u8>()],
         1u32..=40,
     )
@@ -196,7 +196,7 @@ fn limits(cfg: &Config) -> [f64; 4] {
 /// The good input at rig time `t`.
 fn good(t: f64) -> SurfaceInput {
     let mut g = SurfaceInput::new(t, OMEGA, 140e3, true);
-    g.valid = Channels::all();
+    g.valid = Channels(Channels::MEASURED);
     g.surface_torque_nm = 5e3;
     g.hook_load_n = 1.4e6;
     g
@@ -283,6 +283,13 @@ fn one_case(
                         exact,
                     ),
                     hook_load_n: it.vals[3].get(0.0, lim[3], nominal.hook_load_n, exact),
+                    // Rig-state channels NaN: rejected when a random valid word marks them.
+                    bit_depth_m: f64::NAN,
+                    hole_depth_m: f64::NAN,
+                    block_position_m: f64::NAN,
+                    flow_in_m3_s: f64::NAN,
+                    speed_setpoint_rad_s: f64::NAN,
+                    standpipe_pressure_pa: f64::NAN,
                     valid: Channels(it.valid),
                     // An accepted tool state other than the good one (on) changes the physics.
                     tool_on: if exact && it.tool == 0 { 1 } else { it.tool },

@@ -475,7 +475,7 @@ fn bad_input_is_flagged_held_and_never_escapes() {
             // and a good sample clears the flags
             time += 1e-4;
             let mut g = SurfaceInput::new(time, OMEGA, 140e3, true);
-            g.valid = Channels::all();
+            g.valid = Channels(Channels::MEASURED);
             g.hook_load_n = 1.4e6;
             g.surface_torque_nm = 5e3;
             let e = t.step(&g);
@@ -584,7 +584,7 @@ fn wob_just_above_the_limit_is_rejected_and_held() {
         // Every channel valid, so that only the WOB can raise an input flag.
         let input = |time: f64, wob_n: f64| {
             let mut i = SurfaceInput::new(time, OMEGA, wob_n, true);
-            i.valid = Channels::all();
+            i.valid = Channels(Channels::MEASURED);
             i.surface_torque_nm = 5e3;
             i.hook_load_n = 1.4e6;
             i

@@ -24,7 +24,7 @@ fn finite(e: &Estimate) -> bool {
 /// Step with good input on every channel (so clean health is `0`, contact aside).
 fn step<const N: usize>(t: &mut Twin<N>) -> Estimate {
     let mut input = SurfaceInput::new(t.time() + t.dt(), OMEGA, 140e3, false);
-    input.valid = Channels::all();
+    input.valid = Channels(Channels::MEASURED);
     input.surface_torque_nm = 5e3;
     input.hook_load_n = 1.4e6;
     let e = t.step(&input);

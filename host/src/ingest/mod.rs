@@ -21,7 +21,7 @@ use units::Quantity;
 /// A surface channel an ingest source can carry.
 ///
 /// Channels with a [`SurfaceSample`] field (see [`Channel::sample_bit`]) flow on to the kernel;
-/// the others ([`Channel::HoleDepth`], [`Channel::Rop`], [`Channel::StandpipePressure`]) are
+/// the other one ([`Channel::Rop`]: the kernel takes the hole's progress from the depths) is
 /// parsed, converted and counted, and kept on the [`ChannelUpdate`] only.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Channel {
@@ -35,21 +35,25 @@ pub enum Channel {
     Wob,
     /// Bit depth, measured (m).
     BitDepth,
-    /// Hole depth, measured (m). Not in [`SurfaceSample`].
+    /// Hole depth, measured (m).
     HoleDepth,
     /// Rate of penetration (m/s). Not in [`SurfaceSample`].
     Rop,
-    /// Standpipe pressure (Pa). Not in [`SurfaceSample`].
+    /// Standpipe pressure (Pa).
     StandpipePressure,
     /// Mud flow in (m³/s).
     FlowIn,
     /// Impact tool on (1) / off (0).
     ToolOn,
+    /// Block position (m).
+    BlockPosition,
+    /// Surface speed set-point (rad/s).
+    SpeedSetpoint,
 }
 
 impl Channel {
     /// Number of channels.
-    pub const COUNT: usize = 10;
+    pub const COUNT: usize = 12;
 
     /// Every channel, in index order.
     pub const ALL: [Channel; Channel::COUNT] = [
@@ -63,6 +67,8 @@ impl Channel {
         Channel::StandpipePressure,
         Channel::FlowIn,
         Channel::ToolOn,
+        Channel::BlockPosition,
+        Channel::SpeedSetpoint,
     ];
 
     /// Dense index (0..[`Channel::COUNT`]).
@@ -73,10 +79,10 @@ impl Channel {
     /// The quantity this channel measures (a unit for it must measure the same).
     pub const fn quantity(self) -> Quantity {
         match self {
-            Channel::SurfaceSpeed => Quantity::AngularSpeed,
+            Channel::SurfaceSpeed | Channel::SpeedSetpoint => Quantity::AngularSpeed,
             Channel::SurfaceTorque => Quantity::Torque,
             Channel::HookLoad | Channel::Wob => Quantity::Force,
-            Channel::BitDepth | Channel::HoleDepth => Quantity::Length,
+            Channel::BitDepth | Channel::HoleDepth | Channel::BlockPosition => Quantity::Length,
             Channel::Rop => Quantity::Velocity,
             Channel::StandpipePressure => Quantity::Pressure,
             Channel::FlowIn => Quantity::Flow,
@@ -97,6 +103,8 @@ impl Channel {
             Channel::StandpipePressure => "standpipe_pressure",
             Channel::FlowIn => "flow_in",
             Channel::ToolOn => "tool_on",
+            Channel::BlockPosition => "block_position",
+            Channel::SpeedSetpoint => "speed_setpoint",
         }
     }
 
@@ -118,6 +126,12 @@ impl Channel {
             "standpipe_pressure" | "spp" | "standpipe" | "sppa" => Channel::StandpipePressure,
             "flow_in" | "flowin" | "flow" | "mud_flow_in" | "mfia" => Channel::FlowIn,
             "tool_on" | "tool" => Channel::ToolOn,
+            "block_position" | "block_height" | "block" | "bpos" => Channel::BlockPosition,
+            "speed_setpoint"
+            | "rpm_setpoint"
+            | "surface_speed_setpoint"
+            | "speed_set_point"
+            | "td_speed_setpoint" => Channel::SpeedSetpoint,
             _ => return None,
         };
         Some(c)
@@ -133,7 +147,11 @@ impl Channel {
             Channel::BitDepth => Some(Channels::DEPTH),
             Channel::FlowIn => Some(Channels::FLOW),
             Channel::ToolOn => Some(Channels::TOOL),
-            Channel::HoleDepth | Channel::Rop | Channel::StandpipePressure => None,
+            Channel::HoleDepth => Some(Channels::HOLE_DEPTH),
+            Channel::StandpipePressure => Some(Channels::STANDPIPE_PRESSURE),
+            Channel::BlockPosition => Some(Channels::BLOCK_POSITION),
+            Channel::SpeedSetpoint => Some(Channels::SPEED_SETPOINT),
+            Channel::Rop => None,
         }
     }
 
@@ -152,7 +170,11 @@ impl Channel {
             Channel::BitDepth => s.bit_depth_m,
             Channel::FlowIn => s.flow_in_m3_s,
             Channel::ToolOn => f64::from(s.tool_on),
-            Channel::HoleDepth | Channel::Rop | Channel::StandpipePressure => return None,
+            Channel::HoleDepth => s.hole_depth_m,
+            Channel::StandpipePressure => s.standpipe_pressure_pa,
+            Channel::BlockPosition => s.block_position_m,
+            Channel::SpeedSetpoint => s.speed_setpoint_rad_s,
+            Channel::Rop => return None,
         })
     }
 }
@@ -261,7 +283,11 @@ impl ChannelUpdate {
                         s.tool_on = u8::from(v >= 0.5);
                     }
                 }
-                Channel::HoleDepth | Channel::Rop | Channel::StandpipePressure => {}
+                Channel::HoleDepth => s.hole_depth_m = v,
+                Channel::StandpipePressure => s.standpipe_pressure_pa = v,
+                Channel::BlockPosition => s.block_position_m = v,
+                Channel::SpeedSetpoint => s.speed_setpoint_rad_s = v,
+                Channel::Rop => {}
             }
         }
     }
@@ -287,6 +313,10 @@ pub fn invalid_sample(seq: u64, source_time_s: f64, receive_time_s: f64) -> Surf
         wob_n: f64::NAN,
         bit_depth_m: f64::NAN,
         flow_in_m3_s: f64::NAN,
+        block_position_m: f64::NAN,
+        hole_depth_m: f64::NAN,
+        speed_setpoint_rad_s: f64::NAN,
+        standpipe_pressure_pa: f64::NAN,
         valid: Channels(0),
         tool_on: 0,
         _pad: [0; 3],

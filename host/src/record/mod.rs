@@ -58,10 +58,11 @@ pub const MAGIC: [u8; 8] = *b"DTWINREC";
 /// with `Estimate` v2 (the estimator fields) and a config with the `[estimator]` section; 4 =
 /// the same header and records with a config holding the well path (`well.survey`,
 /// `well.hole`, `linear_mass_kg_m`), whose postcard layout a version-3 config blob does not
-/// have.
-pub const FORMAT_VERSION: u16 = 4;
+/// have; 5 = input records of `SurfaceSample` v2 (block position, hole depth, speed set-point,
+/// standpipe pressure) and a config with the WOB feed (`operation.wob_feed_*`).
+pub const FORMAT_VERSION: u16 = 5;
 /// The oldest format whose header layout this build still parses: 1 (no runner options).
-/// Versions 1 and 2 parse but are refused ([`RecordError::UnsupportedVersion`]): their records
+/// Versions 1 to 4 parse but are refused ([`RecordError::UnsupportedVersion`]): their records
 /// and config blobs are postcard of the older `Estimate` / `Config` layouts, which this build
 /// cannot decode. Re-run them with the build that wrote them (`Header::tool_version`).
 pub const FORMAT_VERSION_V1: u16 = 1;

@@ -21,6 +21,10 @@ fn sample(i: u64) -> SurfaceSample {
         wob_n: 1.0e5 + x.cos(),
         bit_depth_m: 2500.0 + x * 1e-3,
         flow_in_m3_s: 0.04,
+        block_position_m: 20.0 - 0.01 * x,
+        hole_depth_m: 3000.5 + x,
+        speed_setpoint_rad_s: 12.0,
+        standpipe_pressure_pa: 2.0e7 + x,
         valid: Channels((i as u32) & Channels::ALL),
         tool_on: (i % 2) as u8,
         _pad: [0; 3],
@@ -375,10 +379,13 @@ fn version_3_keeps_the_runner_options_and_older_versions_are_refused() {
     h2.version = 2;
     let mut h3 = header().with_runner(Some(runner));
     h3.version = 3;
+    let mut h4 = header().with_runner(Some(runner));
+    h4.version = 4;
     for (old, bytes) in [
         (1u16, v1),
         (2, h2.encode().unwrap()),
         (3, h3.encode().unwrap()),
+        (4, h4.encode().unwrap()),
     ] {
         match RecordReader::new(&bytes[..]) {
             Err(e @ RecordError::UnsupportedVersion { found, supported }) => {

@@ -68,7 +68,7 @@ mod tests {
         let mut t = paper(|c| c.estimator.enabled = false);
         let mut i = SurfaceInput::new(0.001, 12.0, 150e3, true);
         i.surface_torque_nm = 30e3;
-        i.valid = Channels(Channels::ALL);
+        i.valid = Channels(Channels::MEASURED);
         let h = t.accept_input(&i);
         let bit = t.model.bit;
         assert_eq!(t.apply_estimator(h), (12.0, 150e3));
@@ -87,7 +87,7 @@ mod tests {
             let mut i = SurfaceInput::new(k as f64 * t.dt(), 12.0, 140e3, true);
             i.surface_torque_nm = t.estimate.surface_torque_nm + 2e3;
             i.hook_load_n = t.estimate.hook_load_n - 20e3;
-            i.valid = Channels(Channels::ALL);
+            i.valid = Channels(Channels::MEASURED);
             let h = t.accept_input(&i);
             out = t.apply_estimator(h);
         }

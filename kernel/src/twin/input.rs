@@ -9,6 +9,22 @@ use drilltwin_shared::wire::{Channels, Health, SurfaceInput};
 
 use super::Twin;
 
+/// Plausibility bounds of the rig-state channels (wire version 2, issue 14), SI. They are held
+/// like the others, and a present but implausible value is rejected (`INPUT_REJECTED`, last good
+/// value held); no kernel stage uses them yet (the block-driven top and the operating states
+/// will), so they have no `HELD_*` bit of their own yet.
+///
+/// Bit and hole depth, m: 0 … 20 000 (the longest string `validate` accepts; the deepest wells
+/// are ≈ 12.3 km).
+pub const MAX_DEPTH_M: f64 = 20_000.0;
+/// Block position, m: −10 … 100 (a derrick is ≤ 60 m high; below the reference by a few metres
+/// at most).
+pub const BLOCK_POSITION_RANGE_M: (f64, f64) = (-10.0, 100.0);
+/// Flow in, m³/s: 0 … 0.5 (30 000 L/min; the largest rig pumps deliver ≈ 6000 L/min together).
+pub const MAX_FLOW_M3_S: f64 = 0.5;
+/// Standpipe pressure, Pa: 0 … 1e8 (1000 bar; rig pumps are rated ≤ 7500 psi ≈ 517 bar).
+pub const MAX_STANDPIPE_PRESSURE_PA: f64 = 1.0e8;
+
 /// After this many consecutive steps whose input time is finite, behind the held time and
 /// non-decreasing among themselves, the input clock is taken as the new time base (accepted,
 /// no longer flagged). Without it a single far-future time stamp (a glitch such as 1e300 s)
@@ -64,6 +80,59 @@ impl<const N: usize> Twin<N> {
             lim[3],
             &mut g.hook_load_n,
         );
+        // The rig-state channels: held like the others, no HELD bit of their own (see
+        // MAX_DEPTH_M); a rejected one still sets INPUT_REJECTED.
+        let mut rig = |bit: u32, value: f64, lo: f64, hi: f64, slot: &mut f64| {
+            if valid.has(bit) {
+                if value.is_finite() && value >= lo && value <= hi {
+                    *slot = value;
+                } else {
+                    h |= Health::INPUT_REJECTED;
+                }
+            }
+        };
+        rig(
+            Channels::DEPTH,
+            input.bit_depth_m,
+            0.0,
+            MAX_DEPTH_M,
+            &mut g.bit_depth_m,
+        );
+        rig(
+            Channels::HOLE_DEPTH,
+            input.hole_depth_m,
+            0.0,
+            MAX_DEPTH_M,
+            &mut g.hole_depth_m,
+        );
+        rig(
+            Channels::BLOCK_POSITION,
+            input.block_position_m,
+            BLOCK_POSITION_RANGE_M.0,
+            BLOCK_POSITION_RANGE_M.1,
+            &mut g.block_position_m,
+        );
+        rig(
+            Channels::FLOW,
+            input.flow_in_m3_s,
+            0.0,
+            MAX_FLOW_M3_S,
+            &mut g.flow_in_m3_s,
+        );
+        rig(
+            Channels::SPEED_SETPOINT,
+            input.speed_setpoint_rad_s,
+            0.0,
+            lim[0],
+            &mut g.speed_setpoint_rad_s,
+        );
+        rig(
+            Channels::STANDPIPE_PRESSURE,
+            input.standpipe_pressure_pa,
+            0.0,
+            MAX_STANDPIPE_PRESSURE_PA,
+            &mut g.standpipe_pressure_pa,
+        );
         if valid.has(Channels::TOOL) {
             if input.tool_on <= 1 {
                 g.tool_on = input.tool_on;
@@ -96,7 +165,26 @@ impl<const N: usize> Twin<N> {
             self.time_behind = 0;
             h |= Health::HELD_TIME | Health::INPUT_REJECTED;
         }
-        g.valid = Channels(Channels::ALL);
+        // The held input: the set-point and measured channels always (a held value is a value),
+        // a rig-state channel from its first good value on (before it: NaN, bit clear).
+        let mut held = Channels::SPEED
+            | Channels::WOB
+            | Channels::TORQUE
+            | Channels::HOOK_LOAD
+            | Channels::TOOL;
+        for (bit, x) in [
+            (Channels::DEPTH, g.bit_depth_m),
+            (Channels::FLOW, g.flow_in_m3_s),
+            (Channels::HOLE_DEPTH, g.hole_depth_m),
+            (Channels::BLOCK_POSITION, g.block_position_m),
+            (Channels::SPEED_SETPOINT, g.speed_setpoint_rad_s),
+            (Channels::STANDPIPE_PRESSURE, g.standpipe_pressure_pa),
+        ] {
+            if x.is_finite() {
+                held |= bit;
+            }
+        }
+        g.valid = Channels(held);
         self.last_good = g;
         Health(h)
     }
@@ -118,7 +206,7 @@ mod tests {
         let mut i = SurfaceInput::new(t, 10.0, 120e3, true);
         i.surface_torque_nm = 9e3;
         i.hook_load_n = 1.2e6;
-        i.valid = Channels(Channels::ALL);
+        i.valid = Channels(Channels::MEASURED);
         i
     }
 
@@ -213,6 +301,73 @@ mod tests {
         edge.surface_torque_nm = -lim[2];
         edge.hook_load_n = lim[3];
         assert_eq!(t.accept_input(&edge), Health(0));
+    }
+
+    /// The rig-state channels (wire v2): taken when valid and plausible, held when missing,
+    /// held and flagged INPUT_REJECTED when implausible (NaN, negative depth, out of range);
+    /// absent until their first good value (NaN, bit clear in the held input).
+    #[test]
+    fn rig_state_channels_are_held_and_checked() {
+        let mut t = paper(|_| {});
+        assert_eq!(t.accept_input(&good(0.1)), Health(0));
+        assert!(t.last_good.bit_depth_m.is_nan());
+        assert!(!t.last_good.valid.has(Channels::DEPTH));
+        let mut i = good(0.2);
+        i.bit_depth_m = 2500.0;
+        i.hole_depth_m = 2501.5;
+        i.block_position_m = 12.25;
+        i.flow_in_m3_s = 0.04;
+        i.speed_setpoint_rad_s = 12.0;
+        i.standpipe_pressure_pa = 2.0e7;
+        i.valid = Channels(Channels::EVERY);
+        assert_eq!(t.accept_input(&i), Health(0));
+        let g = t.last_good;
+        assert_eq!(
+            (
+                g.bit_depth_m,
+                g.hole_depth_m,
+                g.block_position_m,
+                g.flow_in_m3_s,
+                g.speed_setpoint_rad_s,
+                g.standpipe_pressure_pa
+            ),
+            (2500.0, 2501.5, 12.25, 0.04, 12.0, 2.0e7)
+        );
+        assert!(g.valid.has(Channels::EVERY));
+        // Missing: held, no flag.
+        let mut m = good(0.3);
+        m.bit_depth_m = 1.0;
+        assert_eq!(t.accept_input(&m), Health(0));
+        assert_eq!(t.last_good.bit_depth_m, 2500.0);
+        // Implausible: held, INPUT_REJECTED (and nothing else).
+        type Spoil = fn(&mut SurfaceInput);
+        let cases: [Spoil; 8] = [
+            |i| i.bit_depth_m = -1.0,
+            |i| i.hole_depth_m = f64::NAN,
+            |i| i.hole_depth_m = MAX_DEPTH_M * 1.01,
+            |i| i.block_position_m = BLOCK_POSITION_RANGE_M.1 + 1.0,
+            |i| i.flow_in_m3_s = -0.01,
+            |i| i.flow_in_m3_s = MAX_FLOW_M3_S * 2.0,
+            |i| i.speed_setpoint_rad_s = f64::INFINITY,
+            |i| i.standpipe_pressure_pa = -1.0,
+        ];
+        for (k, spoil) in cases.into_iter().enumerate() {
+            let mut i = i;
+            i.time_s = 0.4 + k as f64 * 1e-3;
+            spoil(&mut i);
+            assert_eq!(
+                t.accept_input(&i),
+                Health(Health::INPUT_REJECTED),
+                "case {k}"
+            );
+            assert_eq!(
+                (t.last_good.bit_depth_m, t.last_good.hole_depth_m),
+                (2500.0, 2501.5),
+                "case {k}"
+            );
+            assert_eq!(t.last_good.flow_in_m3_s, 0.04, "case {k}");
+            assert_eq!(t.last_good.standpipe_pressure_pa, 2.0e7, "case {k}");
+        }
     }
 
     /// A time stamp behind the held one is held and flagged for TIME_REANCHOR_STEPS − 1 steps;

@@ -51,7 +51,10 @@ use crate::model::Model;
 use crate::newmark::Newmark;
 use crate::solver::V4;
 
-pub use input::TIME_REANCHOR_STEPS;
+pub use input::{
+    BLOCK_POSITION_RANGE_M, MAX_DEPTH_M, MAX_FLOW_M3_S, MAX_STANDPIPE_PRESSURE_PA,
+    TIME_REANCHOR_STEPS,
+};
 pub use recover::DIVERGED_ABS;
 pub use state::{LateralState, NodeState, Probe, ScalarState};
 pub(crate) use state::{StepLoads, System, Work};

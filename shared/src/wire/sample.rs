@@ -24,14 +24,33 @@ impl Channels {
     pub const HOOK_LOAD: u32 = 1 << 3;
     /// Tool on/off.
     pub const TOOL: u32 = 1 << 4;
-    /// Block position / bit depth.
+    /// Bit depth (measured depth of the bit).
     pub const DEPTH: u32 = 1 << 5;
     /// Flow in.
     pub const FLOW: u32 = 1 << 6;
-    /// Every channel.
+    /// The channels of a [`SurfaceSample`] of the first wire version (bits 0–6: speed, WOB,
+    /// torque, hook load, tool, bit depth, flow). It keeps that meaning: code and tests that mark
+    /// "every channel" with it do not claim the rig-state channels of [`Channels::RIG`].
     pub const ALL: u32 = (1 << 7) - 1;
+    /// The channels a [`SurfaceInput`](super::SurfaceInput) of the first wire version carried
+    /// (speed, WOB set-point, torque, hook load, tool): what a kernel input with "every channel
+    /// valid" meant before the depth, flow and rig-state fields reached the kernel.
+    pub const MEASURED: u32 = Self::SPEED | Self::WOB | Self::TORQUE | Self::HOOK_LOAD | Self::TOOL;
+    /// Block (travelling block / top drive) position.
+    pub const BLOCK_POSITION: u32 = 1 << 7;
+    /// Hole depth (measured depth of the bottom of the hole).
+    pub const HOLE_DEPTH: u32 = 1 << 8;
+    /// Surface speed set-point (the driller's / top-drive controller's commanded speed).
+    pub const SPEED_SETPOINT: u32 = 1 << 9;
+    /// Standpipe pressure.
+    pub const STANDPIPE_PRESSURE: u32 = 1 << 10;
+    /// The rig-state channels added in wire version 2 (issue 14).
+    pub const RIG: u32 =
+        Self::BLOCK_POSITION | Self::HOLE_DEPTH | Self::SPEED_SETPOINT | Self::STANDPIPE_PRESSURE;
+    /// Every channel of this wire version: [`Channels::ALL`] and [`Channels::RIG`].
+    pub const EVERY: u32 = Self::ALL | Self::RIG;
 
-    /// All channels valid.
+    /// The channels of [`Channels::ALL`] valid.
     pub const fn all() -> Self {
         Self(Self::ALL)
     }
@@ -46,7 +65,7 @@ impl Channels {
 #[cfg_attr(
     feature = "iceoryx2",
     derive(ZeroCopySend),
-    type_name("drilltwin.SurfaceSample.v1")
+    type_name("drilltwin.SurfaceSample.v2")
 )]
 #[repr(C)]
 pub struct SurfaceSample {
@@ -64,10 +83,18 @@ pub struct SurfaceSample {
     pub hook_load_n: f64,
     /// Surface WOB / WOB set-point, N.
     pub wob_n: f64,
-    /// Bit depth (or block position), m.
+    /// Bit depth (measured), m.
     pub bit_depth_m: f64,
     /// Flow in, m³/s.
     pub flow_in_m3_s: f64,
+    /// Block position (height of the travelling block above its reference), m.
+    pub block_position_m: f64,
+    /// Hole depth (measured), m.
+    pub hole_depth_m: f64,
+    /// Surface speed set-point, rad/s.
+    pub speed_setpoint_rad_s: f64,
+    /// Standpipe pressure, Pa.
+    pub standpipe_pressure_pa: f64,
     /// Which channels are valid ([`Channels`] bits).
     pub valid: Channels,
     /// Impact tool running (1) or not (0).

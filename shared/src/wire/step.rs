@@ -16,7 +16,7 @@ use super::Channels;
 #[cfg_attr(
     feature = "iceoryx2",
     derive(ZeroCopySend),
-    type_name("drilltwin.SurfaceInput.v1")
+    type_name("drilltwin.SurfaceInput.v2")
 )]
 #[repr(C)]
 pub struct SurfaceInput {
@@ -30,6 +30,18 @@ pub struct SurfaceInput {
     pub surface_torque_nm: f64,
     /// Measured hook load, N (used by the estimator when its channel is valid).
     pub hook_load_n: f64,
+    /// Bit depth (measured), m ([`Channels::DEPTH`]).
+    pub bit_depth_m: f64,
+    /// Hole depth (measured), m ([`Channels::HOLE_DEPTH`]).
+    pub hole_depth_m: f64,
+    /// Block position, m ([`Channels::BLOCK_POSITION`]).
+    pub block_position_m: f64,
+    /// Flow in, m³/s ([`Channels::FLOW`]).
+    pub flow_in_m3_s: f64,
+    /// Surface speed set-point, rad/s ([`Channels::SPEED_SETPOINT`]).
+    pub speed_setpoint_rad_s: f64,
+    /// Standpipe pressure, Pa ([`Channels::STANDPIPE_PRESSURE`]).
+    pub standpipe_pressure_pa: f64,
     /// Which channels are valid ([`Channels`] bits).
     pub valid: Channels,
     /// Impact tool running (1) or not (0).
@@ -39,7 +51,9 @@ pub struct SurfaceInput {
 }
 
 impl SurfaceInput {
-    /// An input with every channel valid.
+    /// An input with speed, WOB set-point and tool state valid; torque and hook load 0 with their
+    /// bits clear, the rig-state channels (depths, block, flow, speed set-point, standpipe
+    /// pressure) NaN with their bits clear.
     pub fn new(time_s: f64, surface_speed_rad_s: f64, wob_setpoint_n: f64, tool_on: bool) -> Self {
         Self {
             time_s,
@@ -47,6 +61,12 @@ impl SurfaceInput {
             wob_setpoint_n,
             surface_torque_nm: 0.0,
             hook_load_n: 0.0,
+            bit_depth_m: f64::NAN,
+            hole_depth_m: f64::NAN,
+            block_position_m: f64::NAN,
+            flow_in_m3_s: f64::NAN,
+            speed_setpoint_rad_s: f64::NAN,
+            standpipe_pressure_pa: f64::NAN,
             valid: Channels(Channels::SPEED | Channels::WOB | Channels::TOOL),
             tool_on: tool_on as u8,
             _pad: [0; 3],

@@ -64,6 +64,60 @@ fn header_rule() {
     );
 }
 
+/// The rig-state channels of wire v2 from CSV headers, each in a non-SI unit converted by the one
+/// unit table: block position in ft, hole depth in ft, speed set-point in rpm, standpipe
+/// pressure in psi and in bar, flow in L/min and bit depth in m; empty cells stay invalid (NaN).
+#[test]
+fn reads_rig_state_channels_with_units() {
+    let text = "time [s],block_position_ft,hole_depth_ft,bit_depth_m,speed_setpoint_rpm,\
+                standpipe_pressure_psi,flow_in_l_min\n\
+                0.0,100,10000,3000.5,120,3000,2400\n\
+                0.01,,,,,,\n";
+    let (v, _, d) = read(text, CsvOptions::default());
+    assert!(d.is_empty(), "{d:?}");
+    let s = &v[0];
+    assert!(close(s.block_position_m, 30.48));
+    assert!(close(s.hole_depth_m, 3048.0));
+    assert_eq!(s.bit_depth_m, 3000.5);
+    assert!(close(s.speed_setpoint_rad_s, 4.0 * PI));
+    assert!(close(s.standpipe_pressure_pa, 3000.0 * 6_894.757_293_168));
+    assert!(close(s.flow_in_m3_s, 0.04));
+    assert_eq!(
+        s.valid,
+        Channels(
+            Channels::BLOCK_POSITION
+                | Channels::HOLE_DEPTH
+                | Channels::DEPTH
+                | Channels::SPEED_SETPOINT
+                | Channels::STANDPIPE_PRESSURE
+                | Channels::FLOW
+        )
+    );
+    let s = &v[1];
+    assert_eq!(s.valid, Channels(0));
+    assert!(s.block_position_m.is_nan() && s.hole_depth_m.is_nan());
+    assert!(s.speed_setpoint_rad_s.is_nan() && s.standpipe_pressure_pa.is_nan());
+    // Aliases and bracketed units; a wrong quantity is an error naming the column.
+    let text = "t_s,BPOS [m],DMEA [m],SPP [bar],rpm_setpoint [rad/s]\n1,12.5,2000,200,3\n";
+    let (v, _, d) = read(text, CsvOptions::default());
+    assert!(d.is_empty(), "{d:?}");
+    assert_eq!((v[0].block_position_m, v[0].hole_depth_m), (12.5, 2000.0));
+    assert!(close(v[0].standpipe_pressure_pa, 2.0e7));
+    assert_eq!(v[0].speed_setpoint_rad_s, 3.0);
+    assert_eq!(
+        resolve_header("block_position [kN]")
+            .unwrap_err()
+            .to_string(),
+        "column `block_position [kN]`: unit `kN` measures force, expected length"
+    );
+    assert_eq!(
+        resolve_header("standpipe_pressure_m")
+            .unwrap_err()
+            .to_string(),
+        "column `standpipe_pressure_m`: unit `m` measures length, expected pressure"
+    );
+}
+
 #[test]
 fn reads_units_from_headers() {
     let text = "t_s,surface_rpm,torque (kN.m),hookload_klbf,wob [KDN],bit_depth_ft,flow_in_gpm,tool_on,comment\n\

@@ -63,12 +63,13 @@ impl ItemMap {
     }
 
     /// Record 01 (general time-based), metric units: 0108 bit depth `M`, 0110 hole depth `M`,
-    /// 0113 ROP `M/HR`, 0114 hook load `KDN`, 0116 WOB `KDN`, 0118 torque `KNM`, 0120 speed `RPM`,
+    /// 0112 block position `M`, 0113 ROP `M/HR`, 0114 hook load `KDN`, 0116 WOB `KDN`, 0118 torque `KNM`, 0120 speed `RPM`,
     /// 0121 standpipe pressure `KPA`, 0130 flow in `L/M`.
     pub fn record01_metric() -> Self {
         Self::preset(&[
             (108, Channel::BitDepth, "M"),
             (110, Channel::HoleDepth, "M"),
+            (112, Channel::BlockPosition, "M"),
             (113, Channel::Rop, "M/HR"),
             (114, Channel::HookLoad, "KDN"),
             (116, Channel::Wob, "KDN"),
@@ -84,6 +85,7 @@ impl ItemMap {
         Self::preset(&[
             (108, Channel::BitDepth, "F"),
             (110, Channel::HoleDepth, "F"),
+            (112, Channel::BlockPosition, "F"),
             (113, Channel::Rop, "F/HR"),
             (114, Channel::HookLoad, "KLB"),
             (116, Channel::Wob, "KLB"),

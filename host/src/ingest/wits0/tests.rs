@@ -42,6 +42,7 @@ fn golden_record01_metric() {
         vec![
             (108, Channel::BitDepth, "m"),
             (110, Channel::HoleDepth, "m"),
+            (112, Channel::BlockPosition, "m"),
             (113, Channel::Rop, "m/h"),
             (114, Channel::HookLoad, "kdaN"),
             (116, Channel::Wob, "kdaN"),
@@ -51,13 +52,14 @@ fn golden_record01_metric() {
             (130, Channel::FlowIn, "L/min"),
         ]
     );
-    let input = b"&&\r\n0108 2512.5\r\n0110 2600\r\n0113 36\r\n0114 150\r\n0116 12.5\r\n\
-0118 25\r\n0120 120\r\n0121 20000\r\n0130 3000\r\n!!\r\n";
+    let input = b"&&\r\n0108 2512.5\r\n0110 2600\r\n0112 17.25\r\n0113 36\r\n0114 150\r\n\
+0116 12.5\r\n0118 25\r\n0120 120\r\n0121 20000\r\n0130 3000\r\n!!\r\n";
     let (frames, p) = parse_all(Wits0Config::default(), input);
     assert_eq!(frames.len(), 1, "{:?}", p.diagnostics().collect::<Vec<_>>());
     let f = &frames[0];
     assert_eq!(value(f, Channel::BitDepth), 2512.5);
     assert_eq!(value(f, Channel::HoleDepth), 2600.0);
+    assert_eq!(value(f, Channel::BlockPosition), 17.25);
     assert!(close(value(f, Channel::Rop), 0.01));
     // KDN is 10 kN: 150 KDN = 1.5 MN, 12.5 KDN = 125 kN.
     assert_eq!(value(f, Channel::HookLoad), 1.5e6);
@@ -66,8 +68,8 @@ fn golden_record01_metric() {
     assert!(close(value(f, Channel::SurfaceSpeed), 4.0 * PI));
     assert_eq!(value(f, Channel::StandpipePressure), 2.0e7);
     assert!(close(value(f, Channel::FlowIn), 0.05));
-    assert_eq!(f.items_mapped, 9);
-    assert_eq!(p.stats().items_mapped, 9);
+    assert_eq!(f.items_mapped, 10);
+    assert_eq!(p.stats().items_mapped, 10);
     assert_eq!(p.stats().frames_ok, 1);
     assert_eq!(p.stats().lines_malformed(), 0);
 
@@ -77,15 +79,26 @@ fn golden_record01_metric() {
         s.valid,
         Channels(
             Channels::DEPTH
+                | Channels::HOLE_DEPTH
+                | Channels::BLOCK_POSITION
                 | Channels::HOOK_LOAD
                 | Channels::WOB
                 | Channels::TORQUE
                 | Channels::SPEED
+                | Channels::STANDPIPE_PRESSURE
                 | Channels::FLOW
         )
     );
     assert_eq!(s.hook_load_n, 1.5e6);
-    assert!(!s.valid.has(Channels::TOOL));
+    // The rig-state channels reach the sample in SI (wire v2).
+    assert_eq!(
+        (s.bit_depth_m, s.hole_depth_m, s.block_position_m),
+        (2512.5, 2600.0, 17.25)
+    );
+    assert_eq!(s.standpipe_pressure_pa, 2.0e7);
+    assert!(close(s.flow_in_m3_s, 0.05));
+    assert!(!s.valid.has(Channels::TOOL) && !s.valid.has(Channels::SPEED_SETPOINT));
+    assert!(s.speed_setpoint_rad_s.is_nan());
 }
 
 /// Golden test: the FPS preset.
@@ -95,12 +108,13 @@ fn golden_record01_fps() {
         items: ItemMap::record01_fps(),
         ..Wits0Config::default()
     };
-    let input = b"&&\n0108 1000\n0110 1100\n0113 100\n0114 300\n0116 20\n0118 15\n0120 90\n\
-0121 3000\n0130 600\n!!\n";
+    let input = b"&&\n0108 1000\n0110 1100\n0112 50\n0113 100\n0114 300\n0116 20\n0118 15\n\
+0120 90\n0121 3000\n0130 600\n!!\n";
     let (frames, _) = parse_all(cfg, input);
     let f = &frames[0];
     assert!(close(value(f, Channel::BitDepth), 304.8));
     assert!(close(value(f, Channel::HoleDepth), 335.28));
+    assert!(close(value(f, Channel::BlockPosition), 15.24));
     assert!(close(value(f, Channel::Rop), 30.48 / 3600.0));
     assert!(close(
         value(f, Channel::HookLoad),
