@@ -23,6 +23,10 @@
 //!   and it starts smoothly;
 //! * a one-sample spike of any size moves W₁ by at most ṙ_max·Δt_sample (50 N at 10 ms).
 //!
+//! It drives the rock-spring boundary (MODEL.md §3.2 Option B, the default). The applied-force
+//! boundary (Option A) is the idealised experiment whose bit force is the set-point itself
+//! (the free-vibration validations step it to 0); it takes no feed.
+//!
 //! The feed is open loop on purpose (a feed-forward from the static compliance, like the
 //! estimator's WOB offset): a loop on the twin's own bit force would close over the nearly
 //! undamped axial modes. For a constant set-point W = W_ref every increment is exactly zero, so

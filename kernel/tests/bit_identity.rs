@@ -25,12 +25,14 @@
 //! through the axial top feed (`kernel/src/feed.rs`: a rate-bounded two-stage low-pass moving
 //! the top, stretch formulation) instead of a jump of the rock surface within one step
 //! (PHYSICS-REVIEW §C1). With a constant set-point every increment of the feed is exactly zero,
-//! so `paper_case_open_loop` did not change. The five cases with measured hook load run the
-//! estimator's WOB offset, which varies from step to step and now moves the feed: they changed,
-//! as they must. Before: paper_case_with_estimator 0x7a53794e02407fba, paper_case_hostile_input
-//! 0x6a20d07a6b05ba5b, eccentric_contact_direct 0x6ad50f89b90cf1d4,
-//! eccentric_contact_node_iteration 0xd42b313079d35fb2, eccentric_frozen_force_bit
-//! 0xc35a4578858ca77a.
+//! so `paper_case_open_loop` did not change; nor did `eccentric_frozen_force_bit`, whose
+//! applied-force bit (Option A) takes the set-point as the bit force with the top fixed, as
+//! before (which also shows the stretch formulation exactly neutral while the top stands
+//! still). The four rock-spring cases with measured hook load run the estimator's WOB offset,
+//! which varies from step to step and now moves the feed: they changed, as they must. Before:
+//! paper_case_with_estimator 0x7a53794e02407fba, paper_case_hostile_input 0x6a20d07a6b05ba5b,
+//! eccentric_contact_direct 0x6ad50f89b90cf1d4, eccentric_contact_node_iteration
+//! 0xd42b313079d35fb2.
 
 use drilltwin_kernel::{Config, Estimate, SurfaceInput, Twin};
 use drilltwin_shared::config::{Initial, Solver};
@@ -247,5 +249,5 @@ fn eccentric_frozen_force_bit() {
     let (h, last) = run::<32>(&cfg, 1000, throw_into_wall, |k, t, prev| {
         measured(k, t, prev, false)
     });
-    check("eccentric_frozen_force_bit", h, 0xe8f955ef00577447, &last);
+    check("eccentric_frozen_force_bit", h, 0xc35a4578858ca77a, &last);
 }

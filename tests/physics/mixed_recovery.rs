@@ -17,15 +17,20 @@
 //!   (overspeed), i.e. up to ≈ 6 periods — the cycle of this lightly damped string is
 //!   irregular, and a 2-s stop moves it to a low-sticking pattern for about 50 s — bound
 //!   [`T_REC_TORSIONAL_S`] = 100 s ≈ 12 periods;
-//! * after a WOB set-point at the limit for 0.26 s the mean bit force is still ≈ 5× W0 20 s
-//!   later and relaxes over ≈ 2–3 min — a slow axial transient of the 5 km string and the
-//!   bit–rock contact (its mechanism was not analysed further), not a torsional period:
-//!   measured 180 s, bound [`T_REC_AXIAL_S`] = 240 s.
+//! * a WOB set-point at the limit for 0.26 s: until issue 14 it jumped the rock surface by
+//!   6.74 mm per kN within one step (5.8 m), the mean bit force was still ≈ 5× W0 20 s later
+//!   and relaxed over ≈ 3 min (measured 180 s; PHYSICS-REVIEW §C1: a GN-scale impact, minutes
+//!   of ringing of the ζ ≈ 0.3 % axial modes, rectified by the unilateral contact). Now the
+//!   set-point feeds the top through the rate-bounded low-pass of `kernel/src/feed.rs` (5 kN/s:
+//!   0.26 s at the limit feeds ≤ 1.3 kN), so the twin does not leave the reference regime at
+//!   all: the check passes from the first span on (measured recovery 0 s), and the bound is
+//!   the torsional one.
 //!
 //! The check must be able to fail: every scenario is also run with the odd input *persisting*
 //! after "recovery" (speed held at 0 or 300 rpm, the WOB at the limit) and the same check
 //! must reject it; and right after the disturbance (the span starting at 0 s) the check must
-//! fail too, so a band that passes anything shows.
+//! fail too for the speed excursions, so a band that passes anything shows (for the WOB
+//! excursion it must pass there: the disturbance is absorbed).
 //!
 //! Estimator off: the observer feeds the measured torque back into the physics (it then pulls
 //! the twin onto the reference's trajectory, a much stronger property that is not the subject
@@ -44,10 +49,9 @@ const N: usize = 32;
 const WARMUP_S: f64 = 30.0;
 /// Length of the span the statistics are taken over, s.
 const SPAN_S: f64 = 60.0;
-/// Recovery bound for torsional disturbances (speed, tool, torque), s.
+/// Recovery bound for torsional disturbances (speed, tool, torque) and, since the WOB feed
+/// (issue 14), for the WOB excursion too, s.
 const T_REC_TORSIONAL_S: f64 = 100.0;
-/// Recovery bound for a WOB excursion (axial relaxation), s.
-const T_REC_AXIAL_S: f64 = 240.0;
 /// After `T_rec` the check must also hold for the spans starting this much later (sustained).
 const LATER_S: [f64; 2] = [30.0, 60.0];
 
@@ -64,7 +68,7 @@ const ABNORMAL: u32 = Health::INPUT_REJECTED
 /// Good nominal input at rig time `t` (every channel valid).
 fn good(t: f64) -> SurfaceInput {
     let mut g = SurfaceInput::new(t, OMEGA, 140e3, true);
-    g.valid = Channels::all();
+    g.valid = Channels(Channels::MEASURED);
     g.surface_torque_nm = 5e3;
     g.hook_load_n = 1.4e6;
     g
@@ -149,8 +153,7 @@ impl Scenario {
 
     fn t_rec_s(self) -> f64 {
         match self {
-            Scenario::SpeedStop | Scenario::Overspeed => T_REC_TORSIONAL_S,
-            Scenario::WobAtLimit => T_REC_AXIAL_S,
+            Scenario::SpeedStop | Scenario::Overspeed | Scenario::WobAtLimit => T_REC_TORSIONAL_S,
         }
     }
 }
@@ -356,14 +359,23 @@ fn mixed_bad_and_odd_input_returns_to_the_reference_regime() {
                     );
                 }
             }
-            // The check discriminates: just after the disturbance it fails (these scenarios
-            // all need tens of seconds) …
+            // The check discriminates: just after a speed excursion it fails (they need tens
+            // of seconds); the WOB excursion is absorbed by the feed, so there it must pass …
             let early = check_at(&a, &b, dt, 0.0);
-            assert!(
-                early.is_err(),
-                "{scenario:?}: the check passes right after the disturbance"
-            );
-            println!("{scenario:?}: at 0 s: {}", early.unwrap_err());
+            match scenario {
+                Scenario::WobAtLimit => {
+                    if let Err(e) = &early {
+                        panic!("{scenario:?}: not in the reference regime right after: {e}");
+                    }
+                }
+                _ => {
+                    assert!(
+                        early.is_err(),
+                        "{scenario:?}: the check passes right after the disturbance"
+                    );
+                    println!("{scenario:?}: at 0 s: {}", early.unwrap_err());
+                }
+            }
             // … and with the odd input persisting it fails at T_rec.
             let (p, q) = run(&template, scenario, true, max_wob_n, t_rec + SPAN_S);
             let persisting = check_at(&p, &q, dt, t_rec);

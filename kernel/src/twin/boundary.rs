@@ -5,11 +5,13 @@
 //! (the stretch formulation): the stored axial DOF is u − u_top, the top's feed speed u̇_top
 //! (from the WOB set-point through [`crate::feed`]) is piecewise constant per step and a change
 //! shifts every relative axial velocity by −Δu̇_top; the rock, fixed in the hole, sits at
-//! u_r − u_top in that frame and moves at −u̇_top. Then the clock, the top angle θ_top (wrapped:
+//! u_r − u_top in that frame and moves at −u̇_top. With the applied-force bit (Option A) the
+//! top stays fixed and the bit force is the set-point itself. Then the clock, the top angle θ_top (wrapped:
 //! it only feeds periodic terms), the WOB harmonic `W_a sin(n θ_top)` (§3.2), and the time since
 //! the impact tool was switched on (§5).
 
 use super::{StepLoads, Twin};
+use crate::loads::bit::Axial;
 
 impl<const N: usize> Twin<N> {
     /// Turn the top at `omega` (rad/s) for this step and feed it towards WOB set-point `w0` (N):
@@ -25,8 +27,14 @@ impl<const N: usize> Twin<N> {
             }
         }
         self.omega = omega;
+        // The rock-spring boundary (Option B) is fed; the applied-force boundary (Option A) is
+        // the idealised experiment of MODEL.md §3.2 whose bit force *is* the set-point (the
+        // free-vibration validations step it to 0), with the top fixed.
         let v_before = self.feed.speed_m_s();
-        let (w_feed, top_u, top_v) = self.feed.step(&self.feed_params, w0);
+        let (w_feed, top_u, top_v) = match self.model.bit_axial {
+            Axial::RockSpring { .. } => self.feed.step(&self.feed_params, w0),
+            Axial::Force => (w0, 0.0, 0.0),
+        };
         let d_v = top_v - v_before;
         if d_v != 0.0 {
             for v in self.ax.v.iter_mut() {
@@ -44,6 +52,7 @@ impl<const N: usize> Twin<N> {
             rock_v: -top_v,
             top_v,
             harmonic,
+            w_static: w_feed,
             w_applied: (w_feed + harmonic).max(0.0),
         };
         let tool_on = self.last_good.tool_on != 0 && self.model.tool.is_some();

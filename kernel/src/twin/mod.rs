@@ -232,6 +232,8 @@ impl<const N: usize> Twin<N> {
     /// The axial top feed: its WOB (N), the top position (m, + down from the initial static
     /// state) and the top's feed speed in the last step (m/s). The absolute axial displacement
     /// and speed of a node are the stored ones plus these ([`Twin::node`] reports them so).
+    /// With the applied-force bit (Option A) the feed is not used: the top stays at 0 and the
+    /// bit force is the set-point.
     pub fn axial_top(&self) -> (f64, f64, f64) {
         (
             self.feed.wob_n(),

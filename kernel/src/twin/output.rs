@@ -11,7 +11,8 @@ use super::{NodeState, Probe, Twin};
 
 impl<const N: usize> Twin<N> {
     /// Stage 7: check the state (recovering a non-finite or diverged one at the step's top speed
-    /// `omega` and the feed's WOB, which is where the top stands), then build, store and return
+    /// `omega` and the static WOB of its axial boundary, the feed's, which is where the top
+    /// stands), then build, store and return
     /// the estimate. An estimate that would carry a non-finite number (derived values such as
     /// the contact force or the reactions can overflow while the state itself is still finite)
     /// recovers too.
@@ -23,7 +24,7 @@ impl<const N: usize> Twin<N> {
         residual: f64,
         mut health: Health,
     ) -> Estimate {
-        let w0 = self.feed.wob_n();
+        let w0 = self.loads.w_static;
         if !self.state_sane() {
             self.recover(omega, w0, &mut health);
         }

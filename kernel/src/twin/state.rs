@@ -212,6 +212,9 @@ pub(crate) struct StepLoads {
     pub top_v: f64,
     /// W_a sin(nθ_top), N.
     pub harmonic: f64,
+    /// The static WOB the axial boundary holds this step (the feed's WOB, or the set-point with
+    /// the applied-force bit), N: the recovery state's bit force.
+    pub w_static: f64,
     /// W(t) = W0 + harmonic, N.
     pub w_applied: f64,
 }
