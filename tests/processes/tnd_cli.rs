@@ -195,6 +195,41 @@ fn overlay_on_the_command_line() {
     );
 }
 
+/// The Volve survey written as a WITSML 1.4.1 trajectory (stations in reverse order, MD in feet,
+/// inclination in radians) loads to the same stations as its CSV.
+#[test]
+fn a_witsml_trajectory_gives_the_same_survey_as_its_csv() {
+    let (csv_cfg, _) = config_file::load(Some(&example("volve-15-9-F-5.toml"))).unwrap();
+    let mut xml = String::from(
+        "<?xml version=\"1.0\"?>\n<trajectorys xmlns=\"http://www.witsml.org/schemas/1series\" version=\"1.4.1.1\">\n<trajectory uidWell=\"W\" uidWellbore=\"B\" uid=\"T\">\n",
+    );
+    for (k, st) in csv_cfg.well.survey.iter().enumerate().rev() {
+        xml.push_str(&format!(
+            "<trajectoryStation uid=\"s{k}\"><md uom=\"ft\">{}</md><incl uom=\"rad\">{}</incl><azi uom=\"dega\">{}</azi></trajectoryStation>\n",
+            st[0] / 0.3048,
+            st[1].to_radians(),
+            st[2]
+        ));
+    }
+    xml.push_str("</trajectory>\n</trajectorys>\n");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("t.xml"), xml).unwrap();
+    let toml = std::fs::read_to_string(example("volve-15-9-F-5.toml"))
+        .unwrap()
+        .replace("volve-15-9-F-5.survey.csv", "t.xml");
+    assert!(toml.contains("\"t.xml\""));
+    std::fs::write(dir.path().join("c.toml"), toml).unwrap();
+    let (xml_cfg, _) = config_file::load(Some(&dir.path().join("c.toml"))).unwrap();
+    assert_eq!(xml_cfg.validate(), Ok(()));
+    let (a, b) = (&csv_cfg.well.survey, &xml_cfg.well.survey);
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(b.iter()) {
+        for j in 0..3 {
+            assert!((x[j] - y[j]).abs() < 1e-9, "{x:?} vs {y:?}");
+        }
+    }
+}
+
 #[test]
 fn error_paths() {
     let dir = tempfile::tempdir().unwrap();
