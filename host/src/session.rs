@@ -234,7 +234,10 @@ impl HostHandler for Out<'_> {
             self.csv_error = Some(err.to_string());
             self.csv = None;
         }
-        self.rec.borrow_mut().put(&Record::Estimate(e.estimate));
+        self.rec.borrow_mut().put(&Record::Estimate {
+            seq: e.seq,
+            estimate: e.estimate,
+        });
         (self.extra)(e);
         if let Some(l) = self.live.as_mut() {
             l.show(e, false);

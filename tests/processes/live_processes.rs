@@ -468,7 +468,7 @@ fn a_recording_replays_bit_identically_with_the_kernel_options_it_recorded() {
             p.stdout_text()
         );
     }
-    // Overriding them is allowed, differs, and says why.
+    // Overriding them is allowed, differs, says why, and exits non-zero (any difference does).
     let mut p = Proc::spawn(
         "replay-override",
         &[
@@ -480,10 +480,15 @@ fn a_recording_replays_bit_identically_with_the_kernel_options_it_recorded() {
         ],
         None,
     );
-    assert!(p.wait(T).success(), "{}", p.stderr_text());
+    assert!(!p.wait(T).success(), "{}", p.stdout_text());
     let out = p.stdout_text();
     assert!(
         out.contains("differ") && out.contains("overrides the recorded kernel's Hold"),
         "{out}"
+    );
+    assert!(
+        p.stderr_text().contains("replay differs"),
+        "{}",
+        p.stderr_text()
     );
 }

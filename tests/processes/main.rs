@@ -2,7 +2,8 @@
 //! processes ([`live_processes`]: throughput, kill -9, signals, recordings, replay), fault
 //! injection and the accounting ([`live_faults`]), `run` / `synth` / WITS0 / `export`
 //! ([`live_tools`]), `simulate` plus the command line's error paths ([`simulate_cli`]), and
-//! `tnd` (outputs, overlay fit, error paths: [`tnd_cli`]).
+//! `tnd` (outputs, overlay fit, error paths: [`tnd_cli`]), `replay` as a CI gate
+//! ([`replay_cli`]).
 //! One test binary; each file is a module.
 
 #[path = "../procs/mod.rs"]
@@ -11,5 +12,6 @@ mod procs;
 mod live_faults;
 mod live_processes;
 mod live_tools;
+mod replay_cli;
 mod simulate_cli;
 mod tnd_cli;

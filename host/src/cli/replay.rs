@@ -1,6 +1,7 @@
 //! `drilltwin replay REC`: re-run a recording through a kernel process (or in-process) and
 //! compare every field of every estimate with the recorded ones ([`crate::record::replay`]).
-//! A difference without a caveat (same version, configuration and kernel options) is an error.
+//! Any difference is an error (exit status 1, for CI use), also one a caveat explains (another
+//! version, an override of the kernel options, a damaged recording): the notes say why.
 
 use std::path::PathBuf;
 
@@ -31,8 +32,16 @@ pub struct Args {
 pub fn run(a: Args) -> anyhow::Result<()> {
     let r = replay(&a.rec, a.inproc, a.interp, a.publish_every)?;
     println!("{}", r.summary());
-    if !r.diff.identical() && r.caveats.is_empty() {
-        anyhow::bail!("replay differs although version and configuration match");
+    if !r.diff.identical() {
+        if r.caveats.is_empty() {
+            anyhow::bail!(
+                "replay differs from the recording although version and configuration match"
+            );
+        }
+        anyhow::bail!(
+            "replay differs from the recording ({} note(s) above say why)",
+            r.caveats.len()
+        );
     }
     Ok(())
 }

@@ -41,7 +41,7 @@ pub fn export_csv(
     }
     for item in reader {
         let e = match item {
-            Ok(Record::Estimate(e)) => e,
+            Ok(Record::Estimate { estimate, .. }) => estimate,
             Ok(_) => {
                 summary.other_records += 1;
                 continue;

@@ -17,8 +17,8 @@
 //! | 1 (+ 13) | runner options present (1) or not (0); if present: u8 interpolation ([`Interpolation::code`]: 1 hold, 2 linear, 0 unknown), u32 publish interval in steps, u64 `f64::to_bits` of the gap that re-anchors the grid, s ([`RunnerOptions`]) |
 //! | 4 | CRC32 of the header bytes after the magic, up to and including the previous field |
 //!
-//! Version 1 (no runner options), 2 (runner options, `Estimate` v1) and 3 (config without the
-//! well path) files are refused with [`RecordError::UnsupportedVersion`]: their payloads use
+//! Version 1 (no runner options), 2 (runner options, `Estimate` v1), 3 (config without the
+//! well path) and 4 (estimate records without their sequence number) files are refused with [`RecordError::UnsupportedVersion`]: their payloads use
 //! older layouts (see [`FORMAT_VERSION_V1`], [`FORMAT_VERSION`]).
 //! The wait strategy (busy-poll, spin-then-block) is not recorded: it changes when estimates
 //! arrive, never their values.
@@ -49,7 +49,7 @@ pub mod replay;
 mod writer;
 
 pub use export::{ExportSummary, export, export_csv};
-pub use reader::{RecordReader, Recording, read};
+pub use reader::{EstimateKey, RecordReader, Recording, read};
 pub use writer::{FlushPolicy, RecordWriter, Recorder};
 
 /// The first 8 bytes of every recording.
@@ -58,8 +58,10 @@ pub const MAGIC: [u8; 8] = *b"DTWINREC";
 /// with `Estimate` v2 (the estimator fields) and a config with the `[estimator]` section; 4 =
 /// the same header and records with a config holding the well path (`well.survey`,
 /// `well.hole`, `linear_mass_kg_m`), whose postcard layout a version-3 config blob does not
-/// have.
-pub const FORMAT_VERSION: u16 = 4;
+/// have; 5 = estimate records carry the kernel's estimate sequence number
+/// ([`Record::Estimate`]), so `replay` aligns estimates by it and a lost record cannot shift the
+/// comparison.
+pub const FORMAT_VERSION: u16 = 5;
 /// The oldest format whose header layout this build still parses: 1 (no runner options).
 /// Versions 1 and 2 parse but are refused ([`RecordError::UnsupportedVersion`]): their records
 /// and config blobs are postcard of the older `Estimate` / `Config` layouts, which this build
@@ -92,8 +94,15 @@ pub fn tool_version() -> String {
 pub enum Record {
     /// A surface sample as ingested (SI).
     Input(SurfaceSample),
-    /// A twin estimate (SI).
-    Estimate(Estimate),
+    /// A twin estimate (SI) with the kernel's sequence number
+    /// ([`drilltwin_shared::wire::EstimateMsg::seq`]: from 0 per kernel, without gaps on the
+    /// sending side; it starts again at 0 after an [`EV_RECONNECTED`] event).
+    Estimate {
+        /// The estimate's sequence number.
+        seq: u64,
+        /// The estimate.
+        estimate: Estimate,
+    },
     /// A discrete event (operator mark, mode change, …).
     Event {
         /// Time of the event, s.

@@ -13,8 +13,8 @@ use drilltwin_shared::wire::{Interpolation, RunnerOptions};
 use drilltwin_shared::{Estimate, SurfaceSample};
 
 use super::{
-    DEFAULT_MAX_RECORD_LEN, FORMAT_VERSION, Header, MAGIC, MAX_CONFIG_LEN, RECORD_HEAD_LEN, Record,
-    RecordError,
+    DEFAULT_MAX_RECORD_LEN, EV_RECONNECTED, FORMAT_VERSION, Header, MAGIC, MAX_CONFIG_LEN,
+    RECORD_HEAD_LEN, Record, RecordError,
 };
 
 impl Header {
@@ -307,6 +307,17 @@ impl<R: Read> Iterator for RecordReader<R> {
     }
 }
 
+/// Where an estimate sits in a session: which kernel served it (`segment`, counting kernel
+/// restarts, each of which starts a fresh twin) and its sequence number from that kernel.
+/// `replay` compares estimates with equal keys.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct EstimateKey {
+    /// Kernels that served the session before this one (0 for the first).
+    pub segment: u32,
+    /// [`drilltwin_shared::wire::EstimateMsg::seq`].
+    pub seq: u64,
+}
+
 /// A recording, read whole.
 #[derive(Debug, Clone)]
 pub struct Recording {
@@ -316,6 +327,9 @@ pub struct Recording {
     pub inputs: Vec<SurfaceSample>,
     /// Estimates, in order.
     pub estimates: Vec<Estimate>,
+    /// The key of each of `estimates` (same index): the kernel segment (the number of
+    /// [`super::EV_RECONNECTED`] events before it) and the kernel's sequence number.
+    pub estimate_keys: Vec<EstimateKey>,
     /// Events `(t_s, code)`.
     pub events: Vec<(f64, u32)>,
     /// Problems met (corrupt records, torn tail).
@@ -330,14 +344,22 @@ pub fn read(path: &Path) -> anyhow::Result<Recording> {
         header,
         inputs: Vec::new(),
         estimates: Vec::new(),
+        estimate_keys: Vec::new(),
         events: Vec::new(),
         problems: Vec::new(),
     };
+    let mut segment = 0u32;
     for item in r {
         match item {
             Ok(Record::Input(s)) => rec.inputs.push(s),
-            Ok(Record::Estimate(e)) => rec.estimates.push(e),
-            Ok(Record::Event { t_s, code }) => rec.events.push((t_s, code)),
+            Ok(Record::Estimate { seq, estimate }) => {
+                rec.estimates.push(estimate);
+                rec.estimate_keys.push(EstimateKey { segment, seq });
+            }
+            Ok(Record::Event { t_s, code }) => {
+                segment += u32::from(code == EV_RECONNECTED);
+                rec.events.push((t_s, code));
+            }
             Err(e) => rec.problems.push(e.to_string()),
         }
     }

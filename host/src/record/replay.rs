@@ -4,14 +4,17 @@
 //! Replay feeds the recorded inputs (the samples exactly as the host sent them) through a
 //! kernel — a child process over iceoryx2 (default), or in-process with the same
 //! [`Resampler`] + twin the runner uses (`--inproc`) — and compares the estimates with the
-//! recorded ones field by field, bit for bit. They are identical when the tool version and
+//! recorded ones field by field, bit for bit, pairing them by their key ([`EstimateKey`]: the
+//! kernel's estimate sequence number, recorded with each estimate), so a record lost to a bad
+//! CRC or an estimate the live link lost is one unmatched estimate, not a shifted series. They are identical when the tool version and
 //! the configuration hash match, the kernel options match, and the recorded run had no kernel
 //! restart (a restarted kernel starts a fresh twin; the recording marks it with an event).
 //! The kernel options (interpolation, publish interval, gap that re-anchors the grid) come from
 //! the recording's header (format ≥ 2, written from what the kernel reported); `--interp` and
 //! `--publish-every` override them (noted as a caveat when they differ), and for a version-1
 //! recording they default to linear and the configuration's interval. Otherwise the summary
-//! gives the number of differing estimates and the largest absolute difference per field.
+//! gives the number of differing and unmatched estimates and the largest absolute difference
+//! per field; `drilltwin replay` then exits non-zero.
 
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -21,7 +24,7 @@ use anyhow::Context;
 use drilltwin_shared::config::fnv1a64;
 use drilltwin_shared::{Estimate, SurfaceInput, SurfaceSample};
 
-use super::{EV_RECONNECTED, EV_RUNNER_CHANGED, Header, read, tool_version};
+use super::{EV_RECONNECTED, EV_RUNNER_CHANGED, EstimateKey, Header, read, tool_version};
 use crate::link::host_end::{HostOptions, run_host};
 use crate::link::stepper::{Stepper, TwinStepper, decode_config};
 use crate::link::supervisor::{KernelSupervisor, unique_instance};
@@ -38,11 +41,25 @@ pub fn run_inproc(
     interp: Interpolation,
     publish_every: Option<u32>,
 ) -> anyhow::Result<Vec<Estimate>> {
+    Ok(run_inproc_keyed(cfg_blob, inputs, interp, publish_every)?
+        .into_iter()
+        .map(|(_, e)| e)
+        .collect())
+}
+
+/// [`run_inproc`] with each estimate's key: the sequence number a kernel would publish it
+/// under (from 0, one kernel).
+pub fn run_inproc_keyed(
+    cfg_blob: &[u8],
+    inputs: &[SurfaceSample],
+    interp: Interpolation,
+    publish_every: Option<u32>,
+) -> anyhow::Result<Vec<(EstimateKey, Estimate)>> {
     let cfg = decode_config(cfg_blob)?;
     let inputs = inputs.to_vec();
     std::thread::Builder::new()
         .stack_size(TWIN_STACK_BYTES)
-        .spawn(move || -> anyhow::Result<Vec<Estimate>> {
+        .spawn(move || -> anyhow::Result<Vec<(EstimateKey, Estimate)>> {
             let mut st = TwinStepper::new(&cfg)?;
             let k = u64::from(publish_every.or(st.publish_every()).unwrap_or(1).max(1));
             let mut r = Resampler::new(st.dt_s(), interp, DEFAULT_MAX_GAP_S);
@@ -56,7 +73,8 @@ pub fn run_inproc(
                     step += 1;
                     let e = st.step(u);
                     if step.is_multiple_of(k) {
-                        out.push(e);
+                        let seq = out.len() as u64;
+                        out.push((EstimateKey { segment: 0, seq }, e));
                     }
                 }
             }
@@ -67,13 +85,14 @@ pub fn run_inproc(
         .map_err(|_| anyhow::anyhow!("replay thread panicked"))?
 }
 
-/// Run `inputs` through a `drilltwin kernel` child process over iceoryx2.
+/// Run `inputs` through a `drilltwin kernel` child process over iceoryx2; each estimate with
+/// its key (the kernel's sequence number).
 pub fn run_via_kernel(
     cfg_blob: &[u8],
     inputs: &[SurfaceSample],
     interp: Interpolation,
     publish_every: Option<u32>,
-) -> anyhow::Result<Vec<Estimate>> {
+) -> anyhow::Result<Vec<(EstimateKey, Estimate)>> {
     let instance = unique_instance("replay");
     let mut args = vec![
         "--instance".to_string(),
@@ -85,14 +104,22 @@ pub fn run_via_kernel(
         args.extend(["--publish-every".into(), k.to_string()]);
     }
     let mut sup = KernelSupervisor::start(args, None)?;
-    let opts = HostOptions::new(instance, cfg_blob.to_vec())
+    let opts = HostOptions::new(instance.clone(), cfg_blob.to_vec())
         .connect_timeout(Some(Duration::from_secs(30)));
     let stop = AtomicBool::new(false);
     let mut got = Vec::new();
     let r = run_host(
         &opts,
         inputs.iter().copied(),
-        |e| got.push(e.estimate),
+        |e| {
+            got.push((
+                EstimateKey {
+                    segment: 0,
+                    seq: e.seq,
+                },
+                e.estimate,
+            ))
+        },
         &stop,
     );
     sup.shutdown();
@@ -104,36 +131,86 @@ pub fn run_via_kernel(
     Ok(got)
 }
 
-/// Field-by-field comparison of two estimate series.
+/// How many unmatched keys a [`Diff`] lists by name.
+pub const UNMATCHED_LISTED: usize = 5;
+
+/// Field-by-field comparison of two estimate series, aligned by [`EstimateKey`].
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Diff {
-    /// Estimates compared (the shorter length).
+    /// Estimates compared (those whose key is in both series).
     pub compared: usize,
     /// Recorded / replayed lengths.
     pub lengths: (usize, usize),
-    /// Estimates with at least one field not bit-identical.
+    /// Compared estimates with at least one field not bit-identical.
     pub differing: usize,
     /// Per field of [`Estimate::FIELD_NAMES`], in its order: name, count differing, max abs
     /// difference (SI).
     pub fields: Vec<(&'static str, usize, f64)>,
+    /// Recorded estimates whose key the replay did not produce: count, and the first
+    /// [`UNMATCHED_LISTED`] keys.
+    pub only_recorded: (usize, Vec<EstimateKey>),
+    /// Replayed estimates whose key is not in the recording (e.g. a record lost to a bad CRC,
+    /// or an estimate the live link lost): count, and the first [`UNMATCHED_LISTED`] keys.
+    pub only_replayed: (usize, Vec<EstimateKey>),
 }
 
 impl Diff {
-    /// Bit-identical, same length.
+    /// Every estimate has its counterpart and every field is bit-identical.
     pub fn identical(&self) -> bool {
-        self.differing == 0 && self.lengths.0 == self.lengths.1
+        self.differing == 0 && self.only_recorded.0 == 0 && self.only_replayed.0 == 0
     }
 }
 
-/// Compare two estimate series bit for bit, every field of [`Estimate::FIELD_NAMES`].
+/// Compare two estimate series bit for bit by index (both from one kernel, sequence numbers
+/// 0, 1, …), every field of [`Estimate::FIELD_NAMES`].
 pub fn compare(recorded: &[Estimate], replayed: &[Estimate]) -> Diff {
-    let n = recorded.len().min(replayed.len());
+    let keyed = |v: &[Estimate]| -> Vec<(EstimateKey, Estimate)> {
+        v.iter()
+            .enumerate()
+            .map(|(i, e)| {
+                (
+                    EstimateKey {
+                        segment: 0,
+                        seq: i as u64,
+                    },
+                    *e,
+                )
+            })
+            .collect()
+    };
+    compare_keyed(&keyed(recorded), &keyed(replayed))
+}
+
+/// Compare two estimate series bit for bit, every field of [`Estimate::FIELD_NAMES`], pairing
+/// the estimates with equal keys: a record missing from one side is counted once (in
+/// [`Diff::only_recorded`] or [`Diff::only_replayed`]) and does not shift the rest.
+pub fn compare_keyed(
+    recorded: &[(EstimateKey, Estimate)],
+    replayed: &[(EstimateKey, Estimate)],
+) -> Diff {
     let mut fields: Vec<(&'static str, usize, f64)> = Estimate::FIELD_NAMES
         .iter()
         .map(|name| (*name, 0, 0.0))
         .collect();
+    let by_key: std::collections::HashMap<EstimateKey, &Estimate> =
+        replayed.iter().map(|(k, e)| (*k, e)).collect();
+    let mut matched = std::collections::HashSet::new();
     let mut differing = 0;
-    for (a, b) in recorded[..n].iter().zip(&replayed[..n]) {
+    let mut compared = 0;
+    let mut only_recorded = (0, Vec::new());
+    let note = |u: &mut (usize, Vec<EstimateKey>), k: EstimateKey| {
+        u.0 += 1;
+        if u.1.len() < UNMATCHED_LISTED {
+            u.1.push(k);
+        }
+    };
+    for (k, a) in recorded {
+        let Some(b) = by_key.get(k) else {
+            note(&mut only_recorded, *k);
+            continue;
+        };
+        matched.insert(*k);
+        compared += 1;
         let mut any = false;
         for (slot, (x, y)) in fields
             .iter_mut()
@@ -152,11 +229,19 @@ pub fn compare(recorded: &[Estimate], replayed: &[Estimate]) -> Diff {
         }
         differing += usize::from(any);
     }
+    let mut only_replayed = (0, Vec::new());
+    for (k, _) in replayed {
+        if !matched.contains(k) {
+            note(&mut only_replayed, *k);
+        }
+    }
     Diff {
-        compared: n,
+        compared,
         lengths: (recorded.len(), replayed.len()),
         differing,
         fields,
+        only_recorded,
+        only_replayed,
     }
 }
 
@@ -183,6 +268,16 @@ impl ReplayReport {
             s.push_str("bit-identical");
         } else {
             s.push_str(&format!("{} differ", d.differing));
+            for (what, (n, keys)) in [
+                ("only in the recording", &d.only_recorded),
+                ("only in the replay", &d.only_replayed),
+            ] {
+                if *n > 0 {
+                    let listed: Vec<String> = keys.iter().map(key_name).collect();
+                    let more = if *n > keys.len() { ", …" } else { "" };
+                    s.push_str(&format!("; {n} {what} (seq {}{more})", listed.join(", ")));
+                }
+            }
             for (name, count, max) in &d.fields {
                 if *count > 0 {
                     s.push_str(&format!(
@@ -195,6 +290,15 @@ impl ReplayReport {
             s.push_str(&format!("\n  note: {c}"));
         }
         s
+    }
+}
+
+/// `seq 12`, or `kernel 2 seq 12` after a kernel restart.
+fn key_name(k: &EstimateKey) -> String {
+    if k.segment == 0 {
+        k.seq.to_string()
+    } else {
+        format!("{} of kernel {}", k.seq, k.segment + 1)
     }
 }
 
@@ -273,13 +377,19 @@ pub fn replay(
     for p in &rec.problems {
         caveats.push(format!("recording: {p}"));
     }
+    let recorded: Vec<(EstimateKey, Estimate)> = rec
+        .estimate_keys
+        .iter()
+        .copied()
+        .zip(rec.estimates.iter().copied())
+        .collect();
     let replayed = if inproc {
-        run_inproc(&rec.header.config, &rec.inputs, interp, publish_every)?
+        run_inproc_keyed(&rec.header.config, &rec.inputs, interp, publish_every)?
     } else {
         run_via_kernel(&rec.header.config, &rec.inputs, interp, publish_every)?
     };
     Ok(ReplayReport {
-        diff: compare(&rec.estimates, &replayed),
+        diff: compare_keyed(&recorded, &replayed),
         caveats,
         inputs: rec.inputs.len(),
     })

@@ -64,7 +64,10 @@ fn estimate(i: u64) -> Estimate {
 fn mixed(i: u64) -> Record {
     match i % 3 {
         0 => Record::Input(sample(i)),
-        1 => Record::Estimate(estimate(i)),
+        1 => Record::Estimate {
+            seq: i,
+            estimate: estimate(i),
+        },
         _ => Record::Event {
             t_s: i as f64,
             code: i as u32,
@@ -355,7 +358,8 @@ fn version_3_keeps_the_runner_options_and_older_versions_are_refused() {
         assert_eq!(recs, [mixed(0)]);
     }
     // A version 1 file, byte for byte as the first format wrote it, and a version 2 header:
-    // their payloads are the pre-estimator layouts, so both are refused by version.
+    // their payloads are the pre-estimator layouts, so both are refused by version (and so are
+    // versions 3 and 4: older config layouts, estimate records without their seq).
     let mut v1 = Vec::new();
     v1.extend_from_slice(&MAGIC);
     v1.extend_from_slice(&1u16.to_le_bytes());
@@ -375,10 +379,13 @@ fn version_3_keeps_the_runner_options_and_older_versions_are_refused() {
     h2.version = 2;
     let mut h3 = header().with_runner(Some(runner));
     h3.version = 3;
+    let mut h4 = header().with_runner(Some(runner));
+    h4.version = 4;
     for (old, bytes) in [
         (1u16, v1),
         (2, h2.encode().unwrap()),
         (3, h3.encode().unwrap()),
+        (4, h4.encode().unwrap()),
     ] {
         match RecordReader::new(&bytes[..]) {
             Err(e @ RecordError::UnsupportedVersion { found, supported }) => {
