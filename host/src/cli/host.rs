@@ -2,7 +2,9 @@
 //! the fault injector (testing aid, hidden `--inject-faults`), stream it to a kernel through a
 //! host session ([`crate::session`]) and check the accounting: an unaccounted sample, an
 //! incomplete recording, or (without faults or overwrite flow control) a sample or estimate not
-//! accounted for is an error.
+//! accounted for is an error, and so is an input of which no sample was usable (a CSV file
+//! without a surface-speed column or without a usable row is refused before it is streamed:
+//! [`crate::source::file`]).
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -129,6 +131,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if let Some(e) = &s.record_error {
         anyhow::bail!(
             "the recording is incomplete ({e}); its whole records up to the failure are readable"
+        );
+    }
+    if s.source.passed == 0 && !s.report.stopped {
+        anyhow::bail!(
+            "no sample of {} was usable (read {}, rejected {}): nothing was estimated; see the warnings above",
+            a.input,
+            s.source.read,
+            s.source.rejected()
         );
     }
     if s.report.stopped {

@@ -77,6 +77,18 @@ pub enum SourceSpec {
     Wits0Stdin,
 }
 
+impl std::fmt::Display for SourceSpec {
+    /// As written on the command line (`--input`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SourceSpec::Csv(p) => write!(f, "{}", p.display()),
+            SourceSpec::Wits0Tcp(a) => write!(f, "wits0:tcp://{a}"),
+            SourceSpec::Wits0Listen(a) => write!(f, "wits0:listen://{a}"),
+            SourceSpec::Wits0Stdin => f.write_str("wits0:-"),
+        }
+    }
+}
+
 impl std::str::FromStr for SourceSpec {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {

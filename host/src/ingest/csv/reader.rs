@@ -105,6 +105,7 @@ pub struct CsvSurfaceReader<R> {
     record: ::csv::StringRecord,
     stats: CsvStats,
     diags: VecDeque<CsvError>,
+    reported: u64,
     done: bool,
 }
 
@@ -185,6 +186,7 @@ impl<R: Read> CsvSurfaceReader<R> {
             record: ::csv::StringRecord::new(),
             stats: CsvStats::default(),
             diags: VecDeque::new(),
+            reported: 0,
             done: false,
         })
     }
@@ -217,8 +219,16 @@ impl<R: Read> CsvSurfaceReader<R> {
         self.diags.iter()
     }
 
+    /// Problems met so far (every one that went into [`Self::diagnostics`], also those the
+    /// bound has dropped since): the newest `problems_reported() - n` diagnostics are the ones
+    /// met since the count was `n` (as far as the bound kept them).
+    pub fn problems_reported(&self) -> u64 {
+        self.reported
+    }
+
     fn report(&mut self, e: CsvError) {
         log::debug!("CSV: {e}");
+        self.reported += 1;
         push_bounded(&mut self.diags, self.opts.max_diagnostics, e);
     }
 
