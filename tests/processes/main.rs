@@ -4,13 +4,15 @@
 //! ([`live_tools`]), `simulate` plus the command line's error paths ([`simulate_cli`]), and
 //! `tnd` (outputs, overlay fit, error paths: [`tnd_cli`]), `replay` as a CI gate
 //! ([`replay_cli`]).
-//! Inputs that cannot drive the twin are refused loudly ([`host_input`]).
+//! Inputs that cannot drive the twin are refused loudly ([`host_input`]); one kernel per
+//! instance, one host per kernel, a clean /dev/shm ([`instance_cli`]).
 //! One test binary; each file is a module.
 
 #[path = "../procs/mod.rs"]
 mod procs;
 
 mod host_input;
+mod instance_cli;
 mod live_faults;
 mod live_processes;
 mod live_tools;

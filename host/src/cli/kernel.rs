@@ -7,6 +7,10 @@
 //! it. With `--config FILE` the runner is *locked* to that configuration: a host sending
 //! another one is rejected (the host reports it and exits with an error).
 //!
+//! One kernel per instance: a second `drilltwin kernel --instance X` refuses to start and names
+//! the first one's pid ([`KernelLock`]); a second host on a busy kernel is refused too (see
+//! [`crate::link::kernel_end`]).
+//!
 //! SIGINT/SIGTERM stop the runner cleanly (it announces its shutdown to the host); pinning and
 //! SCHED_FIFO requests that the system refuses are warnings, not errors ([`crate::sys`]).
 
@@ -18,9 +22,10 @@ use drilltwin_shared::config::fnv1a64;
 
 use super::args::{self, WaitArg};
 use crate::config_file;
+use crate::link::instance::KernelLock;
 use crate::link::kernel_end::{KernelOptions, RunnerError, run_kernel};
 use crate::link::stepper::{encode_config, twin_factory};
-use crate::link::transport::{IpcOptions, install_stop_signal_handler};
+use crate::link::transport::{IpcOptions, install_stop_signal_handler, iox_config};
 use crate::resample::DEFAULT_MAX_GAP_S;
 use crate::twin_any::TWIN_STACK_BYTES;
 
@@ -58,6 +63,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }
         None => None,
     };
+    // A valid instance name, and this process its only kernel (until it exits, however).
+    iox_config(&a.instance)?;
+    let _lock = KernelLock::acquire(&a.instance)?;
     let stop = install_stop_signal_handler()?;
     eprintln!(
         "kernel: instance {:?}, pid {}",

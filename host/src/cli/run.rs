@@ -10,6 +10,8 @@
 //!   `--out`, and finally prints the accounting and a truth-vs-estimate summary
 //!   ([`crate::study::truth_compare`]).
 //! * Ctrl-C / SIGTERM end both cleanly (the host announces its stop, the child gets SIGTERM).
+//! * The kernel's iceoryx2 instance is private to the run; its files are removed from
+//!   `/dev/shm` at the end ([`crate::link::instance::remove_instance_files`]).
 
 use std::cell::RefCell;
 use std::path::PathBuf;
@@ -20,6 +22,7 @@ use anyhow::Context;
 
 use super::args::{ConfigArg, WaitArg};
 use crate::link::host_end::FlowControl;
+use crate::link::instance::remove_instance_files;
 use crate::link::supervisor::{KernelSupervisor, unique_instance};
 use crate::link::transport::install_stop_signal_handler;
 use crate::session::{self, SessionOptions};
@@ -84,7 +87,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         c2.borrow_mut().push(&e.estimate, &t2.borrow(), rate);
     };
     let opts = SessionOptions {
-        instance,
+        instance: instance.clone(),
         config: cfg,
         out_csv: Some(out.join("estimates.csv")),
         record: Some(out.join("session.rec")),
@@ -96,6 +99,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let result = session::run(&opts, &mut src, &mut extra, stop);
     let restarts = sup.restarts();
     sup.shutdown();
+    remove_instance_files(&instance);
     let summary = result?;
     if let Some(e) = src.take_error() {
         return Err(e.context("synthetic stream failed"));

@@ -47,6 +47,13 @@
 //! when it announces its shutdown. The host reports it ([`HostEvent::KernelLost`]), keeps its
 //! unacknowledged samples, re-publishes the configuration, and when a runner serves its session
 //! again ([`HostEvent::Reconnected`]) resends the unacknowledged samples and continues.
+//!
+//! # A busy kernel
+//! A runner serving another host's live session refuses ours (see [`super::kernel_end`]). While
+//! unserved, a host that sees the runner's heartbeat serving another session for
+//! `BUSY_TIMEOUTS` (3) peer timeouts gives up with [`LiveError::KernelBusy`] ("kernel busy with
+//! session X"); a host that vanished is timed out by the runner after one peer timeout, so the
+//! next host is still served.
 
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -210,6 +217,16 @@ pub enum LiveError {
     /// No runner served the session within the connect timeout.
     #[error("no kernel runner served the session within {0:?}")]
     NoKernel(Duration),
+    /// The runner serves another host's live session and refuses ours.
+    #[error(
+        "kernel busy with session {session:016x}: another host is streaming to instance `{instance}`; wait for it to finish, or start a kernel with another --instance"
+    )]
+    KernelBusy {
+        /// The session the runner serves.
+        session: u64,
+        /// The instance.
+        instance: String,
+    },
     /// The IPC layer failed.
     #[error(transparent)]
     Ipc(#[from] IpcError),
@@ -345,6 +362,8 @@ struct Host<'a, H: HostHandler> {
     ring_ack: u64,
     last_seen: Instant,
     unserved_since: Instant,
+    /// While unserved: the other session a runner has been serving, and since when.
+    busy_with: Option<(u64, Instant)>,
     kernel_estimates: u64,
     /// The runner's acknowledgement from its heartbeat alone (sent after a whole sample's
     /// steps, so together with `kernel_estimates` it tells when the session is drained).
@@ -449,8 +468,16 @@ impl<H: HostHandler> Host<'_, H> {
                 let silent_for = self.last_seen.elapsed();
                 self.lose(HostEvent::KernelLost { silent_for });
             }
+            let serving =
+                hb.session != 0 && matches!(hb.state, peer_state::RUNNING | peer_state::WAITING);
+            self.busy_with = match self.busy_with {
+                _ if self.connected || !serving => None,
+                Some((s, since)) if s == hb.session => Some((s, since)),
+                _ => Some((hb.session, Instant::now())),
+            };
             return Ok(());
         }
+        self.busy_with = None;
         let key = (hb.instance, hb.epoch);
         match hb.state {
             peer_state::RUNNING => {
@@ -665,6 +692,7 @@ pub fn run_host_source<H: HostHandler>(
         ring_ack: 0,
         last_seen: now,
         unserved_since: now,
+        busy_with: None,
         kernel_estimates: 0,
         kernel_hb_ack: 0,
         ack: 0,
@@ -715,6 +743,15 @@ pub fn run_host_source<H: HostHandler>(
             ipc::cleanup_dead(&h.ports.node);
         }
         if !h.connected
+            && let Some((session, since)) = h.busy_with
+            && now.duration_since(since) > opts.ipc.peer_timeout * BUSY_TIMEOUTS
+        {
+            return Err(LiveError::KernelBusy {
+                session,
+                instance: opts.ipc.instance.clone(),
+            });
+        }
+        if !h.connected
             && let Some(t) = opts.connect_timeout
             && now.duration_since(h.unserved_since) > t
         {
@@ -752,6 +789,10 @@ pub fn run_host_source<H: HostHandler>(
     h.heartbeat(state)?;
     Ok(h.rep)
 }
+
+/// A runner that serves another session for this many peer timeouts while we wait is busy
+/// with a live host (a silent one it would have timed out after one peer timeout).
+const BUSY_TIMEOUTS: u32 = 3;
 
 /// Acknowledge drained estimates to the runner at least every this many.
 const EST_ACK_STRIDE: u64 = 128;

@@ -24,9 +24,13 @@
 //! # Sessions and liveness
 //! A host session starts with a [`ConfigMsg`]; the runner builds a fresh stepper from its blob
 //! through the [`StepperFactory`] and stamps `fnv1a64(blob)` on every estimate. The session ends
-//! when the host says so (finished / stopping), when another host's configuration arrives, or when
-//! the host's heartbeat has been silent for the peer timeout (host killed). The runner itself keeps
-//! running and serves the next host.
+//! when the host says so (finished / stopping), or when the host's heartbeat has been silent for
+//! the peer timeout (host killed). While a session runs, another host's configuration is refused
+//! (counted in [`KernelReport::sessions_refused`]; that host sees the heartbeat serving another
+//! session and gives up with "kernel busy with session X"): a live session is never taken over.
+//! The runner itself keeps running and serves the next host. One runner process per instance:
+//! `drilltwin kernel` holds [`super::instance::KernelLock`], so a second one refuses to start
+//! ([`IpcError::KernelRunning`]).
 
 use std::collections::HashSet;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -161,10 +165,11 @@ impl KernelReport {
         let est: u64 = self.sessions.iter().map(|s| s.estimates).sum();
         let rejected: u64 = self.sessions.iter().map(|s| s.resample.rejected).sum();
         format!(
-            "kernel {:016x}: {} session(s), consumed {consumed}, dropped {dropped}, rejected {rejected}, steps {steps}, estimates {est}, host timeouts {}, configs rejected {}, stale nodes cleaned {}/{}",
+            "kernel {:016x}: {} session(s), consumed {consumed}, dropped {dropped}, rejected {rejected}, steps {steps}, estimates {est}, host timeouts {}, hosts refused (busy) {}, configs rejected {}, stale nodes cleaned {}/{}",
             self.instance,
             self.sessions.len(),
             self.host_timeouts,
+            self.sessions_refused,
             self.configs_rejected,
             self.cleanup.removed,
             self.cleanup.dead
@@ -181,8 +186,6 @@ pub enum SessionEnd {
     HostStopped,
     /// The host's heartbeat went silent (killed, hung).
     HostLost,
-    /// Another host's configuration arrived.
-    Superseded,
     /// The runner was stopped.
     RunnerStopped,
 }
@@ -235,6 +238,8 @@ pub struct KernelReport {
     pub discarded: u64,
     /// Sessions ended by a host heartbeat timeout.
     pub host_timeouts: u64,
+    /// Host sessions refused because another host's session was being served.
+    pub sessions_refused: u64,
 }
 
 struct Session {
@@ -306,6 +311,8 @@ struct Runner<'a> {
     rejected: Option<(u64, u64)>,
     /// Sessions that must not be restarted by a repeated config (finished, stopped, rejected).
     closed: HashSet<u64>,
+    /// Sessions refused while another was served (each logged and counted once).
+    refused: HashSet<u64>,
     inputs: Vec<SurfaceInput>,
     report: KernelReport,
     next_hb: Instant,
@@ -417,6 +424,7 @@ pub fn run_kernel(
         session: None,
         rejected: None,
         closed: HashSet::new(),
+        refused: HashSet::new(),
         inputs: Vec::new(),
         report: KernelReport {
             instance,
@@ -542,7 +550,21 @@ impl Runner<'_> {
         if self.closed.contains(&m.session) {
             return Ok(());
         }
-        self.end_session(SessionEnd::Superseded);
+        if let Some(s) = &self.session {
+            // Busy: the session's host is alive (a silent one is timed out in the loop, after
+            // which this host's repeated configuration is taken). The refused host sees our
+            // heartbeat serving another session and reports "kernel busy with session X".
+            if self.refused.insert(m.session) {
+                self.report.sessions_refused += 1;
+                log::warn!(
+                    "session {:016x} refused: busy with session {:016x}",
+                    m.session,
+                    s.id
+                );
+            }
+            return Ok(());
+        }
+        self.refused.remove(&m.session);
         // Whatever is still buffered was sent by the previous host: a new host sends nothing
         // before it has seen us running its session.
         while self.ports.samples.recv()?.is_some() {

@@ -14,7 +14,8 @@
 //!   rig time ([`crate::resample`]), publishes estimates and heartbeats with its counters;
 //! * [`stepper`]: what the kernel end steps (the twin, or a stand-in) and the configuration
 //!   blob;
-//! * [`supervisor`]: the kernel as a child process, restarted when it dies.
+//! * [`supervisor`]: the kernel as a child process, restarted when it dies;
+//! * [`instance`]: one kernel per instance (the lock), and the files of a private instance.
 //!
 //! The host end does not depend on the kernel end: they share only the wire types
 //! (`drilltwin_shared::wire`) and [`transport`]. Their protocol — credit, heartbeats, where a
@@ -22,6 +23,7 @@
 //! [`host_end`] and [`kernel_end`]; the two are tested together in `link/tests.rs`.
 
 pub mod host_end;
+pub mod instance;
 pub mod kernel_end;
 pub mod stepper;
 pub mod supervisor;

@@ -134,6 +134,25 @@ pub enum IpcError {
     /// Installing the SIGINT/SIGTERM handler failed.
     #[error("cannot install signal handler: {0}")]
     Signal(std::io::Error),
+    /// Another kernel runner already serves this instance ([`super::instance::KernelLock`]).
+    #[error(
+        "another kernel{} already serves instance `{instance}`: stop it first, or start this one with another --instance",
+        .pid.map(|p| format!(" (pid {p})")).unwrap_or_default()
+    )]
+    KernelRunning {
+        /// The instance.
+        instance: String,
+        /// The running kernel's pid, when it could be asked.
+        pid: Option<u32>,
+    },
+    /// The instance lock could not be taken for another reason.
+    #[error("cannot take the kernel lock of instance `{instance}`: {reason}")]
+    Lock {
+        /// The instance.
+        instance: String,
+        /// The OS error.
+        reason: String,
+    },
 }
 
 /// How a loop waits when it found nothing to do.

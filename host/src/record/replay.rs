@@ -123,6 +123,8 @@ pub fn run_via_kernel(
         &stop,
     );
     sup.shutdown();
+    // The instance was private to this replay: leave nothing in /dev/shm.
+    crate::link::instance::remove_instance_files(&instance);
     let rep = r?;
     anyhow::ensure!(
         rep.kernel_ack == rep.published && rep.estimates_lost == 0,
