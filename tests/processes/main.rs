@@ -5,7 +5,8 @@
 //! `tnd` (outputs, overlay fit, error paths: [`tnd_cli`]), `replay` as a CI gate
 //! ([`replay_cli`]).
 //! Inputs that cannot drive the twin are refused loudly ([`host_input`]); one kernel per
-//! instance, one host per kernel, a clean /dev/shm ([`instance_cli`]).
+//! instance, one host per kernel, a clean /dev/shm ([`instance_cli`]); what `run`'s truth is
+//! ([`run_cli`]).
 //! One test binary; each file is a module.
 
 #[path = "../procs/mod.rs"]
@@ -17,5 +18,6 @@ mod live_faults;
 mod live_processes;
 mod live_tools;
 mod replay_cli;
+mod run_cli;
 mod simulate_cli;
 mod tnd_cli;

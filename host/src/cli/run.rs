@@ -9,9 +9,14 @@
 //!   session ([`crate::session`]), writes `estimates.csv`, `session.rec` and `truth.csv` into
 //!   `--out`, and finally prints the accounting and a truth-vs-estimate summary
 //!   ([`crate::study::truth_compare`]).
-//! * Ctrl-C / SIGTERM end both cleanly (the host announces its stop, the child gets SIGTERM).
+//! * The truth is a twin of the same model with **hidden parameters** by default (`--truth
+//!   hidden`: bit–rock friction, γ, damping and a WOB offset drawn from `--seed` in the ranges
+//!   `evaluate` uses, [`Hidden::draw`]), so the summary measures the estimator against a rig it
+//!   does not know exactly; `--truth same` makes the truth the estimating twin's own model and
+//!   parameters, a self-consistency check. Both are said before streaming and in the summary.
 //! * The kernel's iceoryx2 instance is private to the run; its files are removed from
 //!   `/dev/shm` at the end ([`crate::link::instance::remove_instance_files`]).
+//! * Ctrl-C / SIGTERM end both cleanly (the host announces its stop, the child gets SIGTERM).
 
 use std::cell::RefCell;
 use std::path::PathBuf;
@@ -26,7 +31,7 @@ use crate::link::instance::remove_instance_files;
 use crate::link::supervisor::{KernelSupervisor, unique_instance};
 use crate::link::transport::install_stop_signal_handler;
 use crate::session::{self, SessionOptions};
-use crate::source::synth::{self, SynthOptions, SynthSource};
+use crate::source::synth::{self, Hidden, SynthOptions, SynthSource};
 use crate::study::truth_compare::TruthCompare;
 
 /// Arguments of `drilltwin run`.
@@ -46,11 +51,49 @@ pub struct Args {
     /// Noise seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Relative perturbation of the truth twin's bit-rock parameters.
+    /// Relative perturbation of the truth twin's bit-rock parameters (on top of `--truth`).
     #[arg(long, default_value_t = 0.0)]
     perturb: f64,
+    /// What the truth twin is: `hidden` — the same model with hidden bit-rock friction, γ,
+    /// damping and WOB offset drawn from `--seed` (as `evaluate`); `same` — the estimating
+    /// twin's own model and parameters (a self-consistency check, not accuracy).
+    #[arg(long, value_enum, default_value_t = TruthKind::Hidden)]
+    truth: TruthKind,
     #[command(flatten)]
     wait: WaitArg,
+}
+
+/// `--truth` of `drilltwin run`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum TruthKind {
+    /// The same model with hidden parameters drawn from the seed.
+    Hidden,
+    /// The estimating twin's own model and parameters.
+    Same,
+}
+
+/// One line that says what the truth is.
+fn describe_truth(hidden: Option<&Hidden>, perturb: f64, seed: u64) -> String {
+    let perturbed = if perturb > 0.0 {
+        format!(
+            ", bit-rock and rock parameters perturbed by up to ±{:.0} %",
+            100.0 * perturb
+        )
+    } else {
+        String::new()
+    };
+    match hidden {
+        Some(h) => format!(
+            "truth: the twin's model with hidden parameters (seed {seed}): mu_c {:.4}, mu_s {:.4}, gamma x{:.2}, damping x{:.2}, WOB offset {:+.1} %{perturbed}",
+            h.mu_c,
+            h.mu_s,
+            h.gamma_scale,
+            h.damping_scale,
+            100.0 * h.wob_offset_rel
+        ),
+        None if perturb > 0.0 => format!("truth: the twin's model and parameters{perturbed}"),
+        None => "truth: the estimating twin's own model and parameters (--truth same, --perturb 0): a self-consistency check, not accuracy".into(),
+    }
 }
 
 /// Run it. Returns the process exit code's cause as an error.
@@ -62,8 +105,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         duration_s: a.duration,
         seed: a.seed,
         perturb: a.perturb,
-        hidden: None,
+        hidden: (a.truth == TruthKind::Hidden).then(|| Hidden::draw(a.seed)),
     };
+    let truth_line = describe_truth(so.hidden.as_ref(), so.perturb, so.seed);
+    eprintln!("{truth_line}");
     let out = &a.out;
     let instance = unique_instance("run");
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
@@ -110,6 +155,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         println!("recording incomplete: {e}");
     }
     println!("{}", cmp.borrow().summary());
+    println!("{truth_line}");
     println!(
         "kernel restarts {restarts}; {} estimates; rig time {:.1} s in {:.1} s wall",
         summary.report.estimates, so.duration_s, summary.wall_s
