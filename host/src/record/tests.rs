@@ -174,14 +174,33 @@ fn bit_flip_in_payload_is_reported_and_skipped() {
 
 #[test]
 fn any_single_byte_corruption_never_panics() {
-    let (bytes, _) = small_file(4);
+    // A flipped byte in the header is an error; in a record's CRC or payload, that record is
+    // reported and the other three read (four items); in a length field, framing is lost and
+    // the rest of the file is read as whatever frames it happens to hold, each taking at
+    // least its 8-byte head, so the iteration still ends.
+    let (bytes, bounds) = small_file(4);
+    let in_length_field = |at: usize| {
+        bounds[..4]
+            .iter()
+            .any(|&b| (b as usize..b as usize + 4).contains(&at))
+    };
     for at in 0..bytes.len() {
         for flip in [0x01u8, 0x80, 0xff] {
             let mut b = bytes.clone();
             b[at] ^= flip;
-            if let Ok(r) = RecordReader::new(&b[..]) {
-                let n = r.take(100).count();
-                assert!(n <= 5, "byte {at}");
+            let r = RecordReader::new(&b[..]);
+            if at < bounds[0] as usize {
+                assert!(r.is_err(), "header byte {at}");
+                continue;
+            }
+            let n = r.unwrap().take(1000).count();
+            if in_length_field(at) {
+                assert!(
+                    n <= bytes.len() / RECORD_HEAD_LEN as usize + 1,
+                    "byte {at}: {n}"
+                );
+            } else {
+                assert_eq!(n, 4, "byte {at}");
             }
         }
     }
