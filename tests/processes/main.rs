@@ -6,12 +6,13 @@
 //! ([`replay_cli`]).
 //! Inputs that cannot drive the twin are refused loudly ([`host_input`]); one kernel per
 //! instance, one host per kernel, a clean /dev/shm ([`instance_cli`]); what `run`'s truth is
-//! ([`run_cli`]).
+//! ([`run_cli`]); completions, `--version`, `--help` examples, `-v`/`-q` ([`cli_docs`]).
 //! One test binary; each file is a module.
 
 #[path = "../procs/mod.rs"]
 mod procs;
 
+mod cli_docs;
 mod host_input;
 mod instance_cli;
 mod live_faults;

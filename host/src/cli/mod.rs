@@ -17,7 +17,13 @@
 //! * `drilltwin bench step|ipc` — step-time distribution (both solvers, paper + contact case) and
 //!   IPC round trip (`cli/bench.rs`);
 //! * `drilltwin tnd` — static soft-string torque and drag over the configured survey: the
-//!   broomstick chart, CSV, overlay friction fit (`cli/tnd.rs`).
+//!   broomstick chart, CSV, overlay friction fit (`cli/tnd.rs`);
+//! * `drilltwin completions bash|zsh|fish|…` — a shell completion script (clap_complete),
+//!   written here from [`Cli`] itself.
+//!
+//! Global flags: `-v` (info), `-vv` (debug), `-vvv` (trace), `-q` (errors only) set the log
+//! level; without them `RUST_LOG` does (default `warn`). `--version` names the git commit and
+//! the build profile (`host/build.rs`). `--help` ends with examples.
 //!
 //! Exit codes: 0 success, 2 bad configuration or arguments, 1 any other failure.
 
@@ -38,13 +44,68 @@ mod simulate;
 mod synth;
 mod tnd;
 
+/// The version line: the package version, the git commit and the build profile.
+pub const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (git ",
+    env!("DRILLTWIN_GIT_HASH"),
+    ", ",
+    env!("DRILLTWIN_BUILD_PROFILE"),
+    ")"
+);
+
+/// Examples at the end of `drilltwin --help`.
+const EXAMPLES: &str = "\
+Examples:
+  drilltwin simulate --duration 30 --out sim         the paper's case, figures and table
+  drilltwin run --duration 60                        soft sensor on a synthetic rig stream
+  drilltwin kernel --instance rig1 &                 the kernel process, then a host:
+  drilltwin host --instance rig1 --input rig.csv --out est.csv --record s.rec
+  drilltwin replay s.rec                             re-run a recording; exit 1 if it differs
+  drilltwin export --csv s.rec > est.csv             a recording's estimates as CSV
+  drilltwin completions bash > ~/.local/share/bash-completion/completions/drilltwin
+
+Logging: -v info, -vv debug, -vvv trace, -q errors only; without them RUST_LOG (default warn),
+e.g. RUST_LOG=debug prints every input problem of a CSV file.";
+
+/// Examples at the end of `drilltwin host --help`.
+const HOST_EXAMPLES: &str = "\
+Examples:
+  drilltwin kernel --instance rig1 &
+  drilltwin host --instance rig1 --input rig.csv --out est.csv --pace max
+  drilltwin host --instance rig1 --input wits0:tcp://10.0.0.5:5000 --record live.rec
+  cat feed.wits | drilltwin host --instance rig1 --input wits0:- --rate-hz 1
+
+A CSV file needs a time column (`t_s` in seconds, or `time` with ISO 8601 date-times) and a
+surface-speed column with its unit (e.g. `rpm (rpm)`); a file without one, or without a usable
+row, is refused. The first 10 input problems (line, column, value) are printed as warnings.";
+
 /// drilltwin — an onboard digital twin of a rotating drill string.
 #[derive(Debug, Parser)]
-#[command(name = "drilltwin", version, about)]
+#[command(name = "drilltwin", version = VERSION, about, after_help = EXAMPLES)]
 pub struct Cli {
+    /// More log output: -v info, -vv debug, -vvv trace (overrides RUST_LOG).
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    pub verbose: u8,
+    /// Log errors only (overrides RUST_LOG; `host --quiet` hides the live line).
+    #[arg(short = 'q', global = true, conflicts_with = "verbose")]
+    pub quiet_log: bool,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+}
+
+impl Cli {
+    /// The log filter the flags ask for (`None`: `RUST_LOG`, default `warn`).
+    pub fn log_filter(&self) -> Option<&'static str> {
+        match (self.quiet_log, self.verbose) {
+            (true, _) => Some("error"),
+            (false, 0) => None,
+            (false, 1) => Some("info"),
+            (false, 2) => Some("debug"),
+            (false, _) => Some("trace"),
+        }
+    }
 }
 
 /// Subcommands.
@@ -67,6 +128,7 @@ pub enum Command {
     /// on rig time and publishes estimates over iceoryx2. Ends on SIGINT/SIGTERM.
     Kernel(kernel::Args),
     /// Stream surface data to a kernel and write its estimates.
+    #[command(after_help = HOST_EXAMPLES)]
     Host(host::Args),
     /// Write a synthetic rig stream (truth twin + sensor noise) with the true downhole channels.
     Synth(synth::Args),
@@ -80,12 +142,23 @@ pub enum Command {
     /// load and surface torque vs bit depth for a list of friction factors (broomstick chart,
     /// CSV); `--overlay` fits the friction factor to measured hook loads.
     Tnd(tnd::Args),
+    /// Print a shell completion script, e.g. `drilltwin completions bash >
+    /// ~/.local/share/bash-completion/completions/drilltwin`, or for zsh into a directory of
+    /// `$fpath` as `_drilltwin`, or for fish into `~/.config/fish/completions/drilltwin.fish`.
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
 }
 
 /// Run the command line; returns the process exit code.
 pub fn main() -> i32 {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
+    match cli.log_filter() {
+        Some(level) => env_logger::Builder::new().parse_filters(level).init(),
+        None => env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn"))
+            .init(),
+    }
     match run(cli) {
         Ok(()) => 0,
         Err(e) => {
@@ -113,5 +186,15 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Replay(a) => replay::run(a),
         Command::Export(a) => export::run(a),
         Command::Tnd(a) => tnd::run(a),
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            clap_complete::generate(
+                shell,
+                &mut Cli::command(),
+                "drilltwin",
+                &mut std::io::stdout(),
+            );
+            Ok(())
+        }
     }
 }

@@ -4,8 +4,9 @@
 //! A file is refused before anything is streamed when it cannot give the twin what it needs:
 //! no surface-speed column (the twin's top would stand still), or no usable row (a header
 //! only, or every row skipped). The first [`WARN_FIRST_PROBLEMS`] input problems (line,
-//! column, value) are printed as warnings as they are met; the rest are counted in the
-//! accounting (`unparseable`) and shown with `RUST_LOG=debug`.
+//! column, value) are printed as warnings as they are met; every problem is logged at debug
+//! level (`-vv`, `RUST_LOG=debug`), and skipped rows are counted in the accounting
+//! (`unparseable`).
 
 use std::io::Read;
 use std::path::Path;
@@ -53,7 +54,7 @@ impl<R: Read> It<R> {
             }
             if n + 1 == WARN_FIRST_PROBLEMS {
                 eprintln!(
-                    "warning: {}: any further input problems are counted, not printed (RUST_LOG=debug prints them)",
+                    "warning: {}: any further input problems are counted, not printed (-vv or RUST_LOG=debug prints them)",
                     self.label
                 );
             }
