@@ -10,6 +10,7 @@ use crate::procs as common;
 use std::time::Duration;
 
 use common::{Proc, host_args, small_config};
+use drilltwin::host::link::instance::remove_instance_files;
 
 const T: Duration = Duration::from_secs(60);
 
@@ -24,7 +25,7 @@ fn files_that_cannot_drive_the_twin_are_refused_and_input_problems_are_warned() 
     let cfg = cfg.to_str().unwrap();
     let inst = "t_host_input";
     // A kernel that would serve every one of these sessions.
-    let _k = Proc::spawn("kernel", &["kernel", "--instance", inst], None);
+    let mut k = Proc::spawn("kernel", &["kernel", "--instance", inst], None);
     for (file, says) in [
         ("no_rpm.csv", "no surface-speed column"),
         ("header_only.csv", "no data rows under the header"),
@@ -76,4 +77,7 @@ fn files_that_cannot_drive_the_twin_are_refused_and_input_problems_are_warned() 
         err.contains("line 13, column `WOB (klbf)`: bad value `31.5 klbf`"),
         "{err}"
     );
+    k.term();
+    assert!(k.wait(T).success(), "{}", k.stderr_text());
+    remove_instance_files(inst);
 }

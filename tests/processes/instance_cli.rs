@@ -9,6 +9,7 @@ use crate::procs as common;
 use std::time::Duration;
 
 use common::{Proc, host_args, samples, small_config, write_csv};
+use drilltwin::host::link::instance::remove_instance_files;
 
 const T: Duration = Duration::from_secs(60);
 
@@ -30,7 +31,7 @@ fn a_second_kernel_and_a_second_host_are_refused_and_the_first_session_goes_on()
     let cfg = small_config(dir.path());
     let cfg = cfg.to_str().unwrap();
     let inst = "t_inst_busy";
-    let k = Proc::spawn("kernel", &["kernel", "--instance", inst], None);
+    let mut k = Proc::spawn("kernel", &["kernel", "--instance", inst], None);
     k.wait_line("kernel: instance", Duration::from_secs(20));
     // A second kernel on the same instance refuses to start, naming the first.
     let mut k2 = Proc::spawn("kernel2", &["kernel", "--instance", inst], None);
@@ -78,6 +79,9 @@ fn a_second_kernel_and_a_second_host_are_refused_and_the_first_session_goes_on()
     );
     assert!(c.wait(T).success(), "{}", c.stderr_text());
     k.term();
+    assert!(k.wait(T).success(), "{}", k.stderr_text());
+    remove_instance_files(inst);
+    assert_eq!(shm_files(&format!("dt_{inst}_")), Vec::<String>::new());
 }
 
 #[test]

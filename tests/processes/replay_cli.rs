@@ -9,6 +9,7 @@ use std::path::Path;
 use std::time::Duration;
 
 use common::{Proc, host_args, samples, small_config, write_csv};
+use drilltwin::host::link::instance::remove_instance_files;
 use drilltwin::host::record::{Record, RecordReader};
 
 const T: Duration = Duration::from_secs(60);
@@ -18,12 +19,14 @@ fn record_session(dir: &Path, inst: &str, n: usize, rec: &Path) {
     let cfg = small_config(dir);
     let csv = dir.join("in.csv");
     write_csv(&csv, &samples(n, 0.0, 1.0e-3));
-    let k = Proc::spawn("kernel", &["kernel", "--instance", inst], None);
+    let mut k = Proc::spawn("kernel", &["kernel", "--instance", inst], None);
     let mut args = host_args(inst, csv.to_str().unwrap(), cfg.to_str().unwrap(), "max");
     args.extend(["--record", rec.to_str().unwrap()]);
     let mut h = Proc::spawn("host", &args, None);
     assert!(h.wait(T).success(), "{}", h.stderr_text());
     k.term();
+    assert!(k.wait(T).success(), "{}", k.stderr_text());
+    remove_instance_files(inst);
 }
 
 /// Flip one byte inside the payload of the estimate record with sequence number `seq`;
