@@ -601,6 +601,18 @@ pub struct EstimatorConfig {
     pub max_wob_offset_kn: f64,
     /// A hook-load innovation larger than this is implausible and not used, kN.
     pub max_hook_innovation_kn: f64,
+    /// Out of reach (docs/estimation.md): margin on the mean torque innovation that the bounded
+    /// friction adaptation cannot explain, kN·m. Beyond it (or with the injection saturated
+    /// most of the time) the estimator backs off to the open-loop boundary and says so; it
+    /// comes back below half of it. 0 = never back off. 2 kN·m is 2× the quality threshold
+    /// and ≈ 3× the paper bit's slip torque, the most the friction scale can add at its bound 2
+    /// (not tuned on the evaluation seeds).
+    pub reach_margin_knm: f64,
+    /// Time constant of the return to full injection once the misfit is gone (or, out of reach
+    /// on the mean, once the mean has settled), s. The back-off itself is immediate: the
+    /// speed correction then decays with `injection_time_constant_s` (no step in the twin's top
+    /// speed).
+    pub return_time_constant_s: f64,
 }
 
 impl Default for EstimatorConfig {
@@ -622,6 +634,8 @@ impl Default for EstimatorConfig {
             wob_time_constant_s: 10.0,
             max_wob_offset_kn: 50.0,
             max_hook_innovation_kn: 300.0,
+            reach_margin_knm: 2.0,
+            return_time_constant_s: 5.0,
         }
     }
 }
@@ -740,6 +754,18 @@ mod tests {
         c.estimator.injection_time_constant_s = 0.0;
         assert!(
             matches!(c.validate(), Err(ConfigError::OutOfRange { key, .. }) if key.path == "estimator.injection_time_constant_s")
+        );
+
+        let mut c = Config::default();
+        c.estimator.reach_margin_knm = -1.0;
+        assert!(
+            matches!(c.validate(), Err(ConfigError::OutOfRange { key, value, .. }) if key.path == "estimator.reach_margin_knm" && value == -1.0)
+        );
+        c.estimator.reach_margin_knm = 0.0;
+        assert!(c.validate().is_ok(), "margin 0 switches the supervisor off");
+        c.estimator.return_time_constant_s = 0.0;
+        assert!(
+            matches!(c.validate(), Err(ConfigError::OutOfRange { key, .. }) if key.path == "estimator.return_time_constant_s")
         );
 
         let mut c = Config::default();

@@ -365,6 +365,18 @@ impl Config {
             TINY,
             1.0e6,
         )?;
+        check(
+            k("estimator.reach_margin_knm"),
+            x.reach_margin_knm,
+            0.0,
+            1.0e4,
+        )?;
+        check(
+            k("estimator.return_time_constant_s"),
+            x.return_time_constant_s,
+            1.0e-3,
+            3600.0,
+        )?;
         Ok(())
     }
 }
