@@ -29,11 +29,16 @@
 //! * injection of the innovation's fluctuation about its mean:
 //!   `δ* = sat(sat((e − ē)/Z, ±δ_max) − (ψ − ψ_hp)/τ_ψ, ±δ_max)`,
 //!   `δ ← δ + α(τ_inj)(δ* − δ)`, `ψ ← ψ + δ Δt`, with ψ the twin's top angle relative to the
-//!   measured one and `ψ_hp = c ē/Z`, `c = Δt (1 − α(τ_w))/α(τ_w) ≈ τ_w`, the angle that the
-//!   mean-free injection itself accumulates (exactly `Σ Δt (e − ē)/Z` for the low-pass ē,
-//!   bounded). The mean of e is a parameter error (friction, wall contact), left to the
-//!   adaptation below: injected, it would turn the whole twin at ē/Z off the measured mean speed
-//!   (the open-loop twin's mean speed is right by construction). The weak restore of the rest
+//!   measured one and `ψ_hp = c ē/Z − ψ_x`, `c = Δt (1 − α(τ_w))/α(τ_w) ≈ τ_w`, the angle that
+//!   the mean-free injection itself accumulates (`c ē/Z` is exactly `Σ Δt (e − ē)/Z` for the
+//!   low-pass ē, bounded) less what of it was not applied,
+//!   `ψ_x = Σ Δt ((e − ē)/Z − λ·sat((e − ē)/Z, ±δ_max))` (0 in the normal, unsaturated case: bit
+//!   for bit the earlier law). Without ψ_x a saturated injection left ψ far behind ψ_hp and the
+//!   restore spun the twin's string at up to +δ_max for minutes (FINDINGS B1). With the
+//!   out-of-reach weight λ (below) the whole target is `λ·δ*`. The mean of e is a parameter
+//!   error (friction, wall contact), left to the adaptation below: injected, it would turn the
+//!   whole twin at ē/Z off the measured mean speed (the open-loop twin's mean speed is right by
+//!   construction). The weak restore of the rest
 //!   (saturation, lag; τ_ψ ≫ stick–slip period) keeps the twin's mean top speed equal to the
 //!   measured one. With the torque unused, `δ* = 0`: the twin relaxes to the open-loop boundary.
 //! * friction scales, bit `s` (on μ_c and μ_s) and wall `s_w` (on the wellbore contact
@@ -62,11 +67,24 @@
 //!   at the twin's own hook load, so ΔW ramps in from 0 with τ_W (a step in the WOB would ring
 //!   those modes too).
 //!
+//! * out of reach ([`super::reach`]): a mean innovation beyond the headroom of the bounded
+//!   scales (or an injection saturated at the onset of a misfit) trips the supervisor, with
+//!   hysteresis and a reason code; the injection weight λ drops to 0 (open-loop boundary), the
+//!   scales relax to 1 with `s ← s + Δt/τ_μ·(1 − s)` instead of adapting, and λ returns to 1
+//!   (τ_r) once the mean has settled: the misfit of the mean is not injected, its fluctuation is
+//!   the real string's. Flagged `OUT_OF_REACH` on the estimate until it clears.
+//!
 //! Work per step is a fixed handful of flops; no state beyond a few scalars.
 
 use drilltwin_shared::config::EstimatorConfig;
 use drilltwin_shared::units::{kn_to_n, knm_to_nm, rpm_to_rad_s};
 use drilltwin_shared::wire::{Estimate, EstimatorFlags};
+
+use super::reach::{OPEN_LOOP_WEIGHT, Reach, ReachParams};
+
+/// Estimator flag: out of reach, backing off to (or at) the open-loop boundary
+/// ([`super::reach`]).
+pub const OUT_OF_REACH: u8 = 1 << 5;
 
 /// Floor of the reference bit torque in the friction adaptation, N·m.
 pub const TORQUE_REF_FLOOR_NM: f64 = 100.0;
@@ -109,6 +127,8 @@ pub struct Params {
     pub max_wob: f64,
     /// e_H,max, N.
     pub gate_hook: f64,
+    /// The out-of-reach supervisor's parameters.
+    pub reach: ReachParams,
     /// Δt, s.
     pub dt: f64,
 }
@@ -154,6 +174,11 @@ impl Params {
             },
             max_wob: kn_to_n(cfg.max_wob_offset_kn),
             gate_hook: kn_to_n(cfg.max_hook_innovation_kn),
+            reach: ReachParams {
+                margin_nm: knm_to_nm(cfg.reach_margin_knm),
+                a_return: alpha(dt, cfg.return_time_constant_s),
+                a_sat: alpha(dt, super::reach::SATURATION_WINDOW_S),
+            },
             dt,
         }
     }
@@ -167,6 +192,8 @@ pub struct Estimator {
     psi: f64,
     e: f64,
     e_mean: f64,
+    /// ē₂: ē low-passed once more (its drift ē − ē₂ ≈ τ_w dē/dt says whether the mean settled).
+    e_mean2: f64,
     /// ē when the injection state was last reset (ψ_hp is counted from there).
     e_mean0: f64,
     e_ms: f64,
@@ -176,6 +203,10 @@ pub struct Estimator {
     wall_mean: f64,
     wall_scale: f64,
     wob_offset: f64,
+    /// Σ Δt (raw − λ·sat(raw)): the part of the fluctuation injection that was commanded but not
+    /// applied (saturation, back-off), which ψ_hp must not count.
+    psi_x: f64,
+    reach: Reach,
     flags: u8,
 }
 
@@ -188,6 +219,7 @@ impl Estimator {
             psi: 0.0,
             e: 0.0,
             e_mean: 0.0,
+            e_mean2: 0.0,
             e_mean0: 0.0,
             e_ms: 0.0,
             e_hook: 0.0,
@@ -196,6 +228,8 @@ impl Estimator {
             wall_mean: 0.0,
             wall_scale: 1.0,
             wob_offset: 0.0,
+            psi_x: 0.0,
+            reach: Reach::new(),
             flags: if p.enabled {
                 EstimatorFlags::ENABLED
                     | EstimatorFlags::TORQUE_UNUSED
@@ -236,6 +270,16 @@ impl Estimator {
         self.wob_offset
     }
 
+    /// The out-of-reach supervisor.
+    pub fn reach(&self) -> &Reach {
+        &self.reach
+    }
+
+    /// Mean torque innovation ē over the window, N·m.
+    pub fn innovation_mean(&self) -> f64 {
+        self.e_mean
+    }
+
     /// Torque innovation RMS over the window, N·m.
     pub fn innovation_rms(&self) -> f64 {
         libm::sqrt(self.e_ms.max(0.0))
@@ -274,6 +318,7 @@ impl Estimator {
             Some(e) => {
                 self.e = e;
                 self.e_mean += p.a_win * (e - self.e_mean);
+                self.e_mean2 += p.a_win * (self.e_mean - self.e_mean2);
                 self.e_ms += p.a_win * (e * e - self.e_ms);
                 // Only the innovation's fluctuation about its mean is injected (module head).
                 let raw = (e - self.e_mean) / p.impedance;
@@ -286,21 +331,62 @@ impl Estimator {
                 } else {
                     TORQUE_REF_FLOOR_NM
                 };
-                // r = g_w / g_b (0 without contact: then exactly the bit-only law).
-                let r = self.wall_mean.max(0.0) / self.wall_scale / t_ref;
-                let r = if r.is_finite() { r } else { 0.0 };
-                let step = p.k_mu * self.e_mean / (t_ref * (1.0 + r * r));
-                self.scale = (self.scale + step).clamp(p.scale_min, p.scale_max);
-                self.wall_scale =
-                    (self.wall_scale + step * r).clamp(p.wall_scale_min, p.wall_scale_max);
+                // g_w = T̄_w / s_w and r = g_w / g_b (0 without contact: then exactly the
+                // bit-only law).
+                let g_w = self.wall_mean.max(0.0) / self.wall_scale;
+                let r = g_w / t_ref;
+                let (r, g_w) = if r.is_finite() { (r, g_w) } else { (0.0, 0.0) };
+                // Out of reach: what the bounded scales can still add or remove (reach.rs);
+                // nothing with the adaptation off.
+                let (up, down) = if p.k_mu > 0.0 {
+                    (
+                        (p.scale_max - self.scale) * t_ref
+                            + (p.wall_scale_max - self.wall_scale) * g_w,
+                        (self.scale - p.scale_min) * t_ref
+                            + (self.wall_scale - p.wall_scale_min) * g_w,
+                    )
+                } else {
+                    (0.0, 0.0)
+                };
+                let lambda = self.reach.weight();
+                self.reach.update(
+                    &p.reach,
+                    self.e_mean,
+                    self.e_mean - self.e_mean2,
+                    up,
+                    down,
+                    libm::fabs(lambda * raw) > p.max_delta,
+                );
+                let lambda = self.reach.weight();
+                if self.reach.out() {
+                    // The misfit is not the parameters': back to the configured values.
+                    self.scale += p.k_mu.min(1.0) * (1.0 - self.scale);
+                    self.wall_scale += p.k_mu.min(1.0) * (1.0 - self.wall_scale);
+                } else {
+                    let step = p.k_mu * self.e_mean / (t_ref * (1.0 + r * r));
+                    self.scale = (self.scale + step).clamp(p.scale_min, p.scale_max);
+                    self.wall_scale =
+                        (self.wall_scale + step * r).clamp(p.wall_scale_min, p.wall_scale_max);
+                }
                 // ψ_hp, the angle the mean-free injection accumulates by construction, is not
-                // restored (restoring it would re-introduce the mean speed error).
-                let psi_hp = p.hp_s * (self.e_mean - self.e_mean0) / p.impedance;
-                (sat - (self.psi - psi_hp) / p.restore_s).clamp(-p.max_delta, p.max_delta)
+                // restored (restoring it would re-introduce the mean speed error); of it, only
+                // what was applied counts (ψ_x: saturation, back-off).
+                let applied = lambda * sat;
+                self.psi_x += p.dt * (raw - applied);
+                let psi_hp = p.hp_s * (self.e_mean - self.e_mean0) / p.impedance - self.psi_x;
+                let target = lambda
+                    * (sat - (self.psi - psi_hp) / p.restore_s).clamp(-p.max_delta, p.max_delta);
+                if self.reach.open_loop() && lambda < OPEN_LOOP_WEIGHT {
+                    // At the open-loop boundary: restart the angle bookkeeping, so that the
+                    // injection comes back from a clean state when the misfit goes away.
+                    self.reset_bookkeeping();
+                }
+                target
             }
             None => {
                 self.e = 0.0;
                 flags |= EstimatorFlags::TORQUE_UNUSED;
+                self.reach.hold(&p.reach);
                 0.0
             }
         };
@@ -328,6 +414,9 @@ impl Estimator {
         if self.innovation_rms() > p.quality_nm {
             flags |= EstimatorFlags::POOR_QUALITY;
         }
+        if self.reach.out() {
+            flags |= OUT_OF_REACH;
+        }
         self.flags = flags;
     }
 
@@ -335,8 +424,13 @@ impl Estimator {
     /// (they are bounded).
     pub fn reset_injection(&mut self) {
         self.delta = 0.0;
+        self.reset_bookkeeping();
+    }
+
+    /// ψ = ψ_hp = 0: the restore starts from no angle error.
+    fn reset_bookkeeping(&mut self) {
         self.psi = 0.0;
-        // ψ_hp = 0 as well, so that the restore starts from no angle error.
+        self.psi_x = 0.0;
         self.e_mean0 = self.e_mean;
     }
 
@@ -367,12 +461,16 @@ mod tests {
         assert!((p.impedance - 400.8).abs() < 1.0, "{}", p.impedance);
     }
 
-    /// A constant innovation against a twin that does not respond: δ saturates at δ_max, the
-    /// friction scale and the WOB offset stay inside their bounds (projection), and nothing
-    /// diverges on garbage input.
+    /// A constant innovation against a twin that does not respond, with the out-of-reach
+    /// supervisor off: δ saturates at δ_max, the friction scale and the WOB offset stay inside
+    /// their bounds (projection), and nothing diverges on garbage input.
     #[test]
     fn bounded_on_persistent_and_bad_innovations() {
-        let p = params(1e-3);
+        let cfg = EstimatorConfig {
+            reach_margin_knm: 0.0,
+            ..Default::default()
+        };
+        let p = Params::new(&cfg, 1.273e6, 0.1262, 1e-3);
         let mut o = Estimator::new(p);
         for k in 0..200_000 {
             let t = if k % 7 == 0 { f64::NAN } else { 25e3 };
@@ -380,6 +478,7 @@ mod tests {
             assert!(o.speed_correction().abs() <= p.max_delta + 1e-12);
         }
         assert_eq!(o.friction_scale(), p.scale_max);
+        assert!(!o.reach().out());
         // the hook innovation −1e9 N is implausible (gated): no WOB adaptation
         assert_eq!(o.wob_offset(), 0.0);
         for _ in 0..100_000 {
@@ -390,6 +489,44 @@ mod tests {
         // torque unused: δ relaxes to 0
         assert!(
             o.speed_correction().abs() < 1e-9,
+            "{}",
+            o.speed_correction()
+        );
+    }
+
+    /// The same 25 kN·m innovation with the supervisor on (the default): out of reach within a
+    /// second (reason: torque above the model), the friction scale is not pinned at its bound
+    /// but back at the configured value, and once the mean has settled the speed correction
+    /// is small (the injection is back, mean-free), still flagged.
+    #[test]
+    fn out_of_reach_holds_the_adaptation() {
+        let p = params(1e-3);
+        let mut o = Estimator::new(p);
+        let mut trip = None;
+        for k in 0..200_000 {
+            o.update(Some(25e3), None, 0.0, 0.0, 0.0, 600.0, 140e3, 0.0);
+            if o.reach().out() && trip.is_none() {
+                trip = Some(k);
+            }
+            assert!(o.speed_correction().abs() <= p.max_delta + 1e-12);
+            assert!(o.friction_scale() <= 1.01, "{}", o.friction_scale());
+        }
+        assert!(trip.unwrap() < 1000, "{trip:?}");
+        let mut e = Estimate::default();
+        o.fill(&mut e);
+        assert_ne!(e.estimator & OUT_OF_REACH, 0);
+        assert_eq!(
+            o.reach().reason(),
+            super::super::reach::ReachReason::TORQUE_ABOVE_MODEL
+        );
+        assert!(
+            (o.friction_scale() - 1.0).abs() < 1e-3,
+            "{}",
+            o.friction_scale()
+        );
+        assert!(o.reach().weight() > 0.999, "{}", o.reach().weight());
+        assert!(
+            o.speed_correction().abs() < 0.05 * p.max_delta,
             "{}",
             o.speed_correction()
         );

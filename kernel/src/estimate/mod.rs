@@ -5,10 +5,14 @@
 //! * [`estimator`] — the online estimator configured by `[estimator]`: an impedance-matched
 //!   output-injection observer at the top from the measured surface torque, and bounded
 //!   adaptation of the bit and wall friction scales and of a WOB offset from the measured torque
-//!   and hook load (docs/estimation.md; MODEL.md §3.1, §4, §6).
+//!   and hook load (docs/estimation.md; MODEL.md §3.1, §4, §6);
+//! * [`reach`] — the estimator's out-of-reach supervisor (issue 15 item 5): a torque misfit the
+//!   bounded adaptation cannot explain is detected with hysteresis, and the injection backs off
+//!   smoothly to the open-loop boundary.
 //!
-//! Both are a few scalars with a fixed handful of flops per step; the twin applies them in its
+//! All are a few scalars with a fixed handful of flops per step; the twin applies them in its
 //! estimator and output stages (`twin/correct.rs`, `twin/output.rs`).
 
 pub mod estimator;
+pub mod reach;
 pub mod severity;
