@@ -207,6 +207,39 @@ fn recovers_when_the_misfit_goes_away() {
     });
 }
 
+/// Episodes out of reach (rising edges of the flag).
+fn episodes(a: &[Estimate]) -> usize {
+    a.windows(2)
+        .filter(|w| w[0].estimator & OUT_OF_REACH == 0 && w[1].estimator & OUT_OF_REACH != 0)
+        .count()
+        + usize::from(a.first().is_some_and(|e| e.estimator & OUT_OF_REACH != 0))
+}
+
+/// Moderate misfits, from just beyond the margin plus the headroom (≈ 2.6 kN·m here) to 8 kN·m:
+/// the onset saturates the injection at once while ē needs up to 20 s to pass the margin. One
+/// episode each (the dwell τ_w after a trip holds the state: without it ±8 kN·m cleared once
+/// σ of the backed-off injection fell and re-tripped — 2 episodes, measured), and no worse than
+/// the open loop.
+#[test]
+fn a_moderate_misfit_is_one_episode() {
+    big_stack(|| {
+        for off in [3e3, 5e3, 8e3, -5e3, -8e3] {
+            let r = run(0.015, 0.06, 120.0, move |_| off);
+            let t = first_out(&r.est, 0.0).expect("never out of reach");
+            assert!(t < 25.0, "{off}: tripped at {t} s");
+            assert_eq!(episodes(&r.est), 1, "{off}");
+            let (est, ol) = (
+                rms_rpm(&r.est, &r.truth, 30.0, 120.0),
+                rms_rpm(&r.ol, &r.truth, 30.0, 120.0),
+            );
+            assert!(
+                est <= ol,
+                "{off}: estimator {est:.2} rpm vs open loop {ol:.2} rpm"
+            );
+        }
+    });
+}
+
 /// Normal cases (hidden bit friction within the ranges, no misfit): never out of
 /// reach, and the estimator beats the open loop by 2× or more.
 #[test]

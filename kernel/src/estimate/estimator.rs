@@ -178,6 +178,8 @@ impl Params {
                 margin_nm: knm_to_nm(cfg.reach_margin_knm),
                 a_return: alpha(dt, cfg.return_time_constant_s),
                 a_sat: alpha(dt, super::reach::SATURATION_WINDOW_S),
+                // `as` saturates (and maps NaN to 0): bounded for any configuration.
+                dwell_steps: libm::ceil(ratio(cfg.innovation_window_s, dt)) as u32,
             },
             dt,
         }

@@ -25,9 +25,12 @@
 //!
 //! **Trip** (out of reach, with the reason, [`ReachReason`]): `u↑ > m` (torque above the model),
 //! `u↓ > m` (below), or `σ > 1/2` (injection saturated), m the configured margin; a mean reason
-//! replaces a saturation one. **Clear** when `u↑ < m/2`, `u↓ < m/2`, `σ < 1/4` and the mean has
-//! settled (below) — hysteresis: no chatter at the threshold, and the onset of a misfit (σ high
-//! first, ē catching up for ≈ τ_w) stays one episode.
+//! replaces a saturation one. **Clear** when `u↑ < m/2`, `u↓ < m/2`, `σ < 1/4`, the mean has
+//! settled (`|ē − ē₂| < m/4`, below) and at least τ_w has passed since the trip
+//! ([`ReachParams::dwell_steps`]) — hysteresis: no chatter at the threshold, and the onset of a
+//! misfit (σ high first, ē catching up for ≈ τ_w) stays one episode: without the dwell, σ
+//! (of the applied injection, 0 once backed off) fell below 1/4 in ≈ 0.35 s, the state cleared
+//! and re-tripped every ≈ 0.7 s until ē passed the margin.
 //!
 //! **Back-off.** The estimator multiplies its injection by a weight λ and, out of reach, stops
 //! adapting on the mean and relaxes its friction scales to the configured values: the misfit is
@@ -36,7 +39,8 @@
 //! Kept at 0, the twin would be an open-loop twin with a stick–slip phase of its own, as good
 //! or as bad as the open-loop twin's by chance. But a misfit of the mean alone leaves the
 //! fluctuation of the innovation about its mean the real string's: once the mean has settled
-//! (`|ē − ē₂| < m/4`, [`SETTLED`]; ≈ 5.3 τ_w after a step) and the injection is not saturated
+//! (`|ē − ē₂| < m/4`, [`SETTLED`]; ≈ 5.3 τ_w after a step; moving again above m/2,
+//! [`UNSETTLED`]) and the injection is not saturated
 //! (σ < 1/4), λ returns to 1 with `λ ← λ + α(τ_r)(1 − λ)` and the twin tracks the bit again —
 //! still flagged out of reach, with the adaptation held. Measured (kernel/tests/reach.rs,
 //! docs/estimation.md): ±15 kN·m on the measured torque, bit-speed RMS below the open loop's
@@ -73,6 +77,9 @@ pub const SATURATION_WINDOW_S: f64 = 0.5;
 /// the leak of the mean's lag into the mean-free injection, D e^(−t/τ_w)/Z, is down to
 /// ≈ 1.1 rpm per kN·m of margin on the paper pipe (Z ≈ 401 N·m·s/rad).
 pub const SETTLED: f64 = 0.25;
+/// Once settled, the mean counts as moving again only when its drift exceeds this fraction of
+/// the margin (hysteresis of the settled state).
+pub const UNSETTLED: f64 = 0.5;
 /// λ below which the injection counts as off (the estimate is the open-loop twin's).
 pub const OPEN_LOOP_WEIGHT: f64 = 1e-3;
 
@@ -85,6 +92,9 @@ pub struct ReachParams {
     pub a_return: f64,
     /// α([`SATURATION_WINDOW_S`]) of the saturated fraction.
     pub a_sat: f64,
+    /// Used torque samples out of reach before it may clear (the innovation window τ_w / Δt):
+    /// after a saturation trip at the onset of a misfit, ē needs ≈ τ_w to show it.
+    pub dwell_steps: u32,
 }
 
 /// The supervisor's state.
@@ -96,6 +106,7 @@ pub struct Reach {
     saturated: f64,
     unexplained: f64,
     settled: bool,
+    out_steps: u32,
 }
 
 impl Default for Reach {
@@ -114,6 +125,7 @@ impl Reach {
             saturated: 0.0,
             unexplained: 0.0,
             settled: true,
+            out_steps: 0,
         }
     }
 
@@ -193,21 +205,35 @@ impl Reach {
             |r: u8| r == ReachReason::TORQUE_ABOVE_MODEL || r == ReachReason::TORQUE_BELOW_MODEL;
         // Out of reach on the mean, the fluctuation is still the real string's once the mean
         // has settled: inject it again (the adaptation stays off).
-        self.settled = libm::fabs(drift) < SETTLED * m;
+        // With hysteresis: out of reach and open loop, ē also carries the open-loop twin's own
+        // stick–slip mismatch (≈ ±0.5 kN·m of drift on the paper case), which must not flip λ.
+        let d = libm::fabs(drift);
+        if d < SETTLED * m {
+            self.settled = true;
+        } else if d > UNSETTLED * m || d.is_nan() {
+            self.settled = false;
+        }
         if trip != ReachReason::NONE {
             // A mean beyond reach is the more telling reason: saturation does not replace it.
             if !(self.out && mean_reason(self.reason) && !mean_reason(trip)) {
                 self.reason = trip;
             }
+            if !self.out {
+                self.out_steps = 0;
+            }
             self.out = true;
         } else if self.out
-            && self.settled
+            && self.out_steps >= p.dwell_steps
+            && d < SETTLED * m
             && u_up < 0.5 * m
             && u_down < 0.5 * m
             && self.saturated < 0.5 * SATURATION_TRIP
         {
             self.out = false;
             self.reason = ReachReason::NONE;
+        }
+        if self.out {
+            self.out_steps = self.out_steps.saturating_add(1);
         }
         self.hold(p);
     }
@@ -236,6 +262,7 @@ mod tests {
             margin_nm: 2e3,
             a_return: 1.0 - libm::exp(-1e-3 / 5.0),
             a_sat: 1.0 - libm::exp(-1e-3 / SATURATION_WINDOW_S),
+            dwell_steps: 10_000,
         }
     }
 
@@ -289,7 +316,7 @@ mod tests {
 
     /// A saturated injection trips once the fraction passes 1/2 (after τ_σ ln 2), and a mean
     /// beyond reach then replaces the reason; a saturation glitch with a settled mean clears
-    /// again once σ has fallen below 1/4.
+    /// again once σ has fallen below 1/4 and the dwell τ_w since the trip has passed.
     #[test]
     fn saturation_trips_fast_and_gives_way_to_the_mean() {
         let p = p();
@@ -318,7 +345,13 @@ mod tests {
             g.update(&p, 0.0, 0.0, 600.0, 600.0, true);
         }
         assert!(g.out() && g.weight() == 0.0);
+        // σ is below 1/4 after ≈ 0.35 s, but the state is held for the dwell (τ_w) since the
+        // trip: the onset of a misfit that ē has not seen yet stays one episode
         for _ in 0..2_000 {
+            g.update(&p, 0.0, 0.0, 600.0, 600.0, false);
+        }
+        assert!(g.out(), "cleared before the dwell");
+        for _ in 0..8_000 {
             g.update(&p, 0.0, 0.0, 600.0, 600.0, false);
         }
         assert!(!g.out(), "σ {}", g.saturated_fraction());
