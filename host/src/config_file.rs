@@ -42,6 +42,14 @@ pub enum ConfigFileError {
         /// What is wrong.
         error: ConfigError,
     },
+    /// `sim.elements` is not a size this build was compiled for.
+    #[error("{origin}: {error}")]
+    NotCompiled {
+        /// File name or "embedded default".
+        origin: String,
+        /// The element count.
+        error: crate::twin_any::NotCompiled,
+    },
     /// `well.survey_file` could not be used.
     #[error("{origin}: well.survey_file: {message}")]
     Survey {
@@ -120,8 +128,21 @@ pub fn load(path: Option<&Path>) -> Result<(Config, String), ConfigFileError> {
     }
 }
 
+/// [`load`], and check that `sim.elements` is a compiled size
+/// ([`crate::twin_any::check_compiled`]): what every command that builds a twin loads.
+pub fn load_compiled(path: Option<&Path>) -> Result<(Config, String), ConfigFileError> {
+    let (cfg, origin) = load(path)?;
+    crate::twin_any::check_compiled(cfg.sim.elements).map_err(|error| {
+        ConfigFileError::NotCompiled {
+            origin: origin.clone(),
+            error,
+        }
+    })?;
+    Ok((cfg, origin))
+}
+
 /// Which BHA to simulate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Bha {
     /// The tool replaced by a collar of the same length, tool off (MODEL.md §9.1).
