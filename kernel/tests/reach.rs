@@ -5,9 +5,10 @@
 //! hook load are what the estimating twin sees at every step. Figures: bit-speed RMS against
 //! the truth after a 30 s convergence window, estimator and open loop.
 
-use drilltwin_kernel::estimate::estimator::OUT_OF_REACH;
 use drilltwin_kernel::{Config, Estimate, SurfaceInput, Twin};
-use drilltwin_shared::wire::Channels;
+use drilltwin_shared::wire::{Channels, EstimatorFlags, Health};
+
+const OUT_OF_REACH: u8 = EstimatorFlags::OUT_OF_REACH;
 
 const OMEGA: f64 = 120.0 * core::f64::consts::PI / 30.0;
 const WOB_N: f64 = 140e3;
@@ -114,6 +115,28 @@ fn out_fraction(a: &[Estimate], from_s: f64, to_s: f64) -> f64 {
     v.iter().filter(|&&b| b).count() as f64 / v.len().max(1) as f64
 }
 
+/// The reason code and the open-loop health bit are what the estimates say: the reason
+/// `reason` from `from_s` on; backed off (`Health::ESTIMATOR_OPEN_LOOP`) over [1 s, 40 s) while
+/// the mean settles, back (not backed off, still out of reach) from 80 s on.
+fn check_reason_and_open_loop(a: &[Estimate], reason: u8, from_s: f64) {
+    for e in a.iter().filter(|e| e.time_s >= from_s) {
+        assert_eq!(
+            EstimatorFlags::reach_reason(e.estimator),
+            reason,
+            "t {}",
+            e.time_s
+        );
+    }
+    for e in a {
+        let backed_off = e.health.has(Health::ESTIMATOR_OPEN_LOOP);
+        if (1.0..40.0).contains(&e.time_s) {
+            assert!(backed_off, "not backed off at {} s", e.time_s);
+        } else if e.time_s >= 80.0 {
+            assert!(!backed_off, "still backed off at {} s", e.time_s);
+        }
+    }
+}
+
 fn first_out(a: &[Estimate], from_s: f64) -> Option<f64> {
     a.iter()
         .find(|x| x.time_s >= from_s && x.estimator & OUT_OF_REACH != 0)
@@ -159,6 +182,7 @@ fn torque_above_the_model_is_no_worse_than_open_loop() {
         );
         let s_max = r.est.iter().map(|e| e.friction_scale).fold(0.0, f64::max);
         assert!(s_max < 1.05, "friction scale up to {s_max}");
+        check_reason_and_open_loop(&r.est, EstimatorFlags::REACH_TORQUE_ABOVE_MODEL, 5.0);
         let late = rms_rpm(&r.est, &r.truth, 90.0, 120.0);
         assert!(
             late < FIVE_PCT_RPM,
@@ -173,6 +197,7 @@ fn torque_below_the_model_is_no_worse_than_open_loop() {
     big_stack(|| {
         let r = run(0.015, 0.06, 120.0, |_| -15e3);
         assert!(first_out(&r.est, 0.0).expect("never out of reach") < 1.0);
+        check_reason_and_open_loop(&r.est, EstimatorFlags::REACH_TORQUE_BELOW_MODEL, 5.0);
         let (est, ol) = (
             rms_rpm(&r.est, &r.truth, 30.0, 120.0),
             rms_rpm(&r.ol, &r.truth, 30.0, 120.0),

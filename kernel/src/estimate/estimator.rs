@@ -72,19 +72,16 @@
 //!   hysteresis and a reason code; the injection weight λ drops to 0 (open-loop boundary), the
 //!   scales relax to 1 with `s ← s + Δt/τ_μ·(1 − s)` instead of adapting, and λ returns to 1
 //!   (τ_r) once the mean has settled: the misfit of the mean is not injected, its fluctuation is
-//!   the real string's. Flagged `OUT_OF_REACH` on the estimate until it clears.
+//!   the real string's. Flagged `EstimatorFlags::OUT_OF_REACH` with the reason code on the
+//!   estimate until it clears, and `Health::ESTIMATOR_OPEN_LOOP` while λ < 1/2.
 //!
 //! Work per step is a fixed handful of flops; no state beyond a few scalars.
 
 use drilltwin_shared::config::EstimatorConfig;
 use drilltwin_shared::units::{kn_to_n, knm_to_nm, rpm_to_rad_s};
-use drilltwin_shared::wire::{Estimate, EstimatorFlags};
+use drilltwin_shared::wire::{Estimate, EstimatorFlags, Health};
 
 use super::reach::{OPEN_LOOP_WEIGHT, Reach, ReachParams};
-
-/// Estimator flag: out of reach, backing off to (or at) the open-loop boundary
-/// ([`super::reach`]).
-pub const OUT_OF_REACH: u8 = 1 << 5;
 
 /// Floor of the reference bit torque in the friction adaptation, N·m.
 pub const TORQUE_REF_FLOOR_NM: f64 = 100.0;
@@ -417,7 +414,9 @@ impl Estimator {
             flags |= EstimatorFlags::POOR_QUALITY;
         }
         if self.reach.out() {
-            flags |= OUT_OF_REACH;
+            flags |= EstimatorFlags::OUT_OF_REACH
+                | ((self.reach.reason() << EstimatorFlags::REACH_REASON_SHIFT)
+                    & EstimatorFlags::REACH_REASON_MASK);
         }
         self.flags = flags;
     }
@@ -445,6 +444,9 @@ impl Estimator {
         est.friction_scale = self.scale;
         est.wob_offset_n = self.wob_offset;
         est.estimator = self.flags;
+        if self.reach.backed_off() {
+            est.health.0 |= Health::ESTIMATOR_OPEN_LOOP;
+        }
     }
 }
 
@@ -516,7 +518,7 @@ mod tests {
         assert!(trip.unwrap() < 1000, "{trip:?}");
         let mut e = Estimate::default();
         o.fill(&mut e);
-        assert_ne!(e.estimator & OUT_OF_REACH, 0);
+        assert_ne!(e.estimator & EstimatorFlags::OUT_OF_REACH, 0);
         assert_eq!(
             o.reach().reason(),
             super::super::reach::ReachReason::TORQUE_ABOVE_MODEL

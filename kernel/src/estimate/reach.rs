@@ -50,19 +50,22 @@
 //! clear when the misfit goes away. A few scalars, a fixed handful of flops per step, no
 //! allocation.
 
-/// Why the estimator is out of reach (the reason code on the estimate).
+use drilltwin_shared::wire::EstimatorFlags;
+
+/// Why the estimator is out of reach: the reason code on the estimate (bits 6–7 of
+/// `Estimate::estimator`, `EstimatorFlags::reach_reason`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ReachReason;
 
 impl ReachReason {
     /// In reach.
-    pub const NONE: u8 = 0;
+    pub const NONE: u8 = EstimatorFlags::REACH_NONE;
     /// The measured torque is above what the model can produce with its scales at their bounds.
-    pub const TORQUE_ABOVE_MODEL: u8 = 1;
+    pub const TORQUE_ABOVE_MODEL: u8 = EstimatorFlags::REACH_TORQUE_ABOVE_MODEL;
     /// The measured torque is below what the model can produce.
-    pub const TORQUE_BELOW_MODEL: u8 = 2;
+    pub const TORQUE_BELOW_MODEL: u8 = EstimatorFlags::REACH_TORQUE_BELOW_MODEL;
     /// The injection is saturated most of the time (a fluctuation the twin cannot follow).
-    pub const INJECTION_SATURATED: u8 = 3;
+    pub const INJECTION_SATURATED: u8 = EstimatorFlags::REACH_INJECTION_SATURATED;
 }
 
 /// Saturated fraction of the applied injection (over [`SATURATION_WINDOW_S`]) above which the
@@ -154,6 +157,12 @@ impl Reach {
     /// Out of reach with the injection backed off (λ → 0): the estimate is the open-loop twin's.
     pub fn open_loop(&self) -> bool {
         self.out && self.target() == 0.0
+    }
+
+    /// Out of reach with the injection weight below 1/2 (backing off, at the open-loop boundary,
+    /// or not yet half way back): what `Health::ESTIMATOR_OPEN_LOOP` on the estimate says.
+    pub fn backed_off(&self) -> bool {
+        self.out && self.weight < 0.5
     }
 
     /// Saturated fraction σ of the injection.

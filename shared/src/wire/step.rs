@@ -89,6 +89,10 @@ impl Health {
     /// `severity` covers less than `sim.severity_window_s` and is not comparable with a full
     /// window's (a start-up transient reads as a large severity). A state, not a fault.
     pub const SEVERITY_WINDOW_FILLING: u32 = 1 << 11;
+    /// The estimator is out of reach and its injection is backed off (weight below 1/2): the
+    /// estimate is (nearly) the open-loop twin's. The reason is on the estimator flags
+    /// ([`EstimatorFlags::OUT_OF_REACH`], [`EstimatorFlags::reach_reason`]). A state, not a fault.
+    pub const ESTIMATOR_OPEN_LOOP: u32 = 1 << 12;
 
     /// Every bit that reports on the input rather than on the physics: a rejected value, and
     /// each held channel (time, speed, WOB, torque, hook load, tool).
@@ -298,11 +302,59 @@ impl EstimatorFlags {
     pub const HOOK_UNUSED: u8 = 1 << 3;
     /// The top-speed correction is saturated at `estimator.max_speed_correction_rpm`.
     pub const SATURATED: u8 = 1 << 4;
+    /// Out of reach (kernel `estimate::reach`, docs/estimation.md "Out of reach"): a mean torque
+    /// misfit that the bounded friction adaptation cannot absorb, or an injection saturated
+    /// most of the time. The adaptation is held and the injection backs off to the open-loop
+    /// boundary ([`Health::ESTIMATOR_OPEN_LOOP`] while it is backed off); the reason is the
+    /// code in bits 6–7 ([`Self::reach_reason`]).
+    pub const OUT_OF_REACH: u8 = 1 << 5;
+    /// Bits 6–7: the out-of-reach reason code ([`Self::REACH_NONE`] in reach).
+    pub const REACH_REASON_MASK: u8 = 0b1100_0000;
+    /// Shift of the reason code in the flags.
+    pub const REACH_REASON_SHIFT: u32 = 6;
+    /// Reason code: in reach.
+    pub const REACH_NONE: u8 = 0;
+    /// Reason code: the measured surface torque is above what the model can produce with its
+    /// friction scales at their bounds (e.g. along-string friction the model does not have).
+    pub const REACH_TORQUE_ABOVE_MODEL: u8 = 1;
+    /// Reason code: the measured surface torque is below what the model can produce.
+    pub const REACH_TORQUE_BELOW_MODEL: u8 = 2;
+    /// Reason code: the top-speed correction is saturated most of the time (the onset of a
+    /// misfit, before the mean has seen it).
+    pub const REACH_INJECTION_SATURATED: u8 = 3;
+
+    /// The out-of-reach reason code of the flags `bits` (0 in reach).
+    pub const fn reach_reason(bits: u8) -> u8 {
+        (bits & Self::REACH_REASON_MASK) >> Self::REACH_REASON_SHIFT
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The out-of-reach reason code sits in bits 6–7, above every other estimator flag, and
+    /// round-trips.
+    #[test]
+    fn reach_reason_code_round_trips_and_overlaps_no_flag() {
+        let others = EstimatorFlags::ENABLED
+            | EstimatorFlags::POOR_QUALITY
+            | EstimatorFlags::TORQUE_UNUSED
+            | EstimatorFlags::HOOK_UNUSED
+            | EstimatorFlags::SATURATED
+            | EstimatorFlags::OUT_OF_REACH;
+        assert_eq!(others & EstimatorFlags::REACH_REASON_MASK, 0);
+        for code in [
+            EstimatorFlags::REACH_NONE,
+            EstimatorFlags::REACH_TORQUE_ABOVE_MODEL,
+            EstimatorFlags::REACH_TORQUE_BELOW_MODEL,
+            EstimatorFlags::REACH_INJECTION_SATURATED,
+        ] {
+            let bits = others | (code << EstimatorFlags::REACH_REASON_SHIFT);
+            assert_eq!(EstimatorFlags::reach_reason(bits), code);
+        }
+        assert_eq!(Health::ESTIMATOR_OPEN_LOOP & Health::INPUT_MASK, 0);
+    }
 
     #[test]
     fn estimate_field_names_are_unique_and_name_the_values() {
