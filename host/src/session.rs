@@ -12,10 +12,11 @@
 //!   every sample as sent (`Input`, with the host's seq), every estimate, and events
 //!   ([`crate::record::EV_KERNEL_LOST`], [`crate::record::EV_RECONNECTED`],
 //!   [`crate::record::EV_ESTIMATE_GAP`]); `drilltwin replay` re-runs it;
-//! * a live line on stderr (bit rpm, stick state, severity, kernel health), throttled
-//!   ([`crate::output::live_line`]);
+//! * a live line on stderr (bit rpm, stick state, severity, kernel health, the estimator out of
+//!   reach), throttled ([`crate::output::live_line`]);
 //! * the final accounting ([`SessionSummary::accounting`]): samples read / sent / consumed /
-//!   rejected / dropped with reasons, estimates received / lost.
+//!   rejected / dropped with reasons, estimates received / lost; and the estimator's time out
+//!   of reach with its reasons ([`SessionSummary::reach`], [`crate::output::reach`]).
 
 use std::cell::RefCell;
 use std::fs::File;
@@ -35,6 +36,7 @@ use crate::link::transport::{IpcOptions, WaitStrategy};
 use crate::output::Row;
 use crate::output::csv::EstimateCsv;
 use crate::output::live_line::LiveLine;
+use crate::output::reach::ReachTally;
 use crate::record::{
     EV_ESTIMATE_GAP, EV_KERNEL_LOST, EV_RECONNECTED, EV_RUNNER_CHANGED, Header, Record, Recorder,
     tool_version,
@@ -81,6 +83,8 @@ pub struct SessionSummary {
     /// Faults injected between the source and the host loop, if the caller wrapped the source in
     /// the testing aid [`crate::source::faulty::FaultySource`] (it sets this after the run).
     pub faults: Option<InjectedStats>,
+    /// The estimator's out-of-reach state over the session ([`ReachTally::summary`]).
+    pub reach: ReachTally,
 }
 
 impl SessionSummary {
@@ -212,6 +216,7 @@ struct Out<'a> {
     t0: Instant,
     live: Option<LiveLine>,
     losses: Vec<Duration>,
+    reach: ReachTally,
 }
 
 impl Out<'_> {
@@ -224,8 +229,10 @@ impl Out<'_> {
 
 impl HostHandler for Out<'_> {
     fn on_estimate(&mut self, e: &EstimateMsg) {
+        self.reach.note(&e.estimate);
         if let Some(l) = self.live.as_mut() {
             l.note(e.estimate.health.0);
+            l.set_estimator(self.reach.live_text());
         }
         if let Some(w) = self.csv.as_mut()
             && let Err(err) = w.write(&Row::from_estimate(&e.estimate))
@@ -361,6 +368,7 @@ pub fn run(
             .live
             .then(|| LiveLine::new(std::io::stderr().is_terminal())),
         losses: Vec::new(),
+        reach: ReachTally::default(),
     };
     let host = HostOptions::new(opts.instance.clone(), blob)
         .ipc(IpcOptions::new(opts.instance.clone()).wait(opts.wait))
@@ -388,6 +396,7 @@ pub fn run(
         w.flush().context("cannot write the estimate CSV")?;
     }
     let losses = std::mem::take(&mut out.losses);
+    let reach = std::mem::take(&mut out.reach);
     drop(out);
     let mut rec = rec.borrow_mut();
     // No kernel ever served the session: a header without runner options.
@@ -409,5 +418,6 @@ pub fn run(
         losses,
         record_error: rec.error.clone(),
         faults: None,
+        reach,
     })
 }

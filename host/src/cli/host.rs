@@ -119,6 +119,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         None => session::run(&opts, src.as_mut(), &mut |_| {}, stop)?,
     };
     eprintln!("{}", s.accounting());
+    if let Some(r) = s.reach.summary() {
+        eprintln!("{r}");
+    }
     if s.report.unaccounted() != 0 {
         anyhow::bail!(
             "{} samples unaccounted for (a bug): {}",

@@ -1,6 +1,8 @@
 //! The live status line on stderr (`drilltwin host`, `run`): time, bit rpm, stick state,
-//! severity, the kernel's link state and the health bits seen since the last line, throttled to
-//! every 250 ms on a terminal (rewritten in place) and every 5 s otherwise (one line each).
+//! severity, the kernel's link state and the health bits seen since the last line, and, when
+//! the estimator is out of reach, what [`super::reach`] says of it ("estimator out of reach:
+//! torque +15.0 kN·m above model, open loop"), throttled to every 250 ms on a terminal
+//! (rewritten in place) and every 5 s otherwise (one line each).
 
 use std::time::{Duration, Instant};
 
@@ -15,6 +17,7 @@ pub struct LiveLine {
     next: Instant,
     kernel: &'static str,
     health: u32,
+    estimator: Option<String>,
 }
 
 impl LiveLine {
@@ -25,6 +28,7 @@ impl LiveLine {
             next: Instant::now(),
             kernel: "connecting",
             health: 0,
+            estimator: None,
         }
     }
 
@@ -41,6 +45,11 @@ impl LiveLine {
     /// Note an estimate's health bits for the next line.
     pub fn note(&mut self, health: u32) {
         self.health |= health;
+    }
+
+    /// The estimator's out-of-reach text for the next lines (`None`: in reach, nothing shown).
+    pub fn set_estimator(&mut self, text: Option<String>) {
+        self.estimator = text;
     }
 
     /// Show `e` if the throttle allows it (or `force`).
@@ -69,7 +78,7 @@ impl LiveLine {
                 health.push_str(name);
             }
         }
-        let text = format!(
+        let mut text = format!(
             "t {:8.2} s | bit {:6.1} rpm | {} | severity {:5.2} | kernel {}{} | est {}",
             est.input_time_s,
             rad_s_to_rpm(est.bit_speed_rad_s),
@@ -79,6 +88,10 @@ impl LiveLine {
             health,
             e.seq + 1
         );
+        if let Some(x) = &self.estimator {
+            text.push_str(" | ");
+            text.push_str(x);
+        }
         self.health = 0;
         if self.tty {
             eprint!("\r{text:<100}");
