@@ -13,7 +13,13 @@
 //! * bit-speed RMS error as % of the mean measured surface speed;
 //! * stick/slip classification accuracy per sample;
 //! * mean |severity error| (both severities from the same 20 s window on the 100 Hz series);
-//! * bit-torque RMS error (kN·m) and WOB-at-bit RMS error (kN).
+//! * bit-torque RMS error (kN·m) and WOB-at-bit RMS error (kN);
+//! * the fraction of the estimates flagged out of reach (kernel `estimate::reach`).
+//!
+//! One mismatch case is built to be out of the twin's reach (issue 15 item 5): the measured
+//! surface torque [`OUT_OF_REACH_TORQUE_NM`] above the truth's, as an unmodelled along-string
+//! friction or a mis-scaled sensor would make it. It is left out of the overall rows (they stay
+//! comparable with the cases the twin can explain) and shown on its own row.
 
 use std::sync::Mutex;
 
@@ -21,6 +27,7 @@ use anyhow::Context;
 use drilltwin_kernel::estimate::severity::Severity;
 use drilltwin_shared::config::{MassModel, SectionKind};
 use drilltwin_shared::units::{n_to_kn, nm_to_knm};
+use drilltwin_shared::wire::EstimatorFlags;
 use drilltwin_shared::{Config, Estimate, SurfaceInput, SurfaceSample};
 use serde::Serialize;
 
@@ -32,6 +39,10 @@ use drilltwin_shared::Interpolation;
 
 /// Truth sampling rate (the comparison grid), Hz.
 pub const TRUTH_HZ: f64 = 100.0;
+
+/// The out-of-reach case's offset on the measured surface torque, N·m (issue 15: "a surface
+/// torque 15 kN·m above anything the twin can produce").
+pub const OUT_OF_REACH_TORQUE_NM: f64 = 15e3;
 
 /// A model mismatch of the truth the estimating twin does not share.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -45,6 +56,9 @@ pub enum Mismatch {
     /// 20 mm eccentricity on the BHA in both twins (so that contact happens), the truth's
     /// Hertz contact stiffness × 10.
     ContactStiffness,
+    /// The measured surface torque [`OUT_OF_REACH_TORQUE_NM`] above the truth's (both twins
+    /// see it): out of the twin's reach.
+    TorqueAboveModel,
 }
 
 /// One evaluation case.
@@ -119,6 +133,8 @@ pub struct Metrics {
     pub wob_rms_kn: f64,
     /// Mean torque-innovation RMS reported on the estimates (quality figure), kN·m.
     pub quality_knm: f64,
+    /// Fraction of the estimates flagged out of reach (`EstimatorFlags::OUT_OF_REACH`).
+    pub out_of_reach: f64,
 }
 
 /// One case at one input rate.
@@ -156,6 +172,7 @@ pub fn cases(o: &EvalOptions) -> Vec<Case> {
             Mismatch::Elements(alt),
             Mismatch::Lumped,
             Mismatch::ContactStiffness,
+            Mismatch::TorqueAboveModel,
         ]
         .into_iter()
         .enumerate()
@@ -201,6 +218,7 @@ fn truth_base(nominal: &Config, c: &Case) -> Config {
         Mismatch::Elements(n) => t.sim.elements = n,
         Mismatch::Lumped => t.sim.mass = MassModel::Lumped,
         Mismatch::ContactStiffness => t.contact.hertz_stiffness_n_m1_5 *= 10.0,
+        Mismatch::TorqueAboveModel => {}
     }
     t
 }
@@ -255,6 +273,7 @@ fn metrics(
     let sev = severities(est.iter().map(|e| e.bit_speed_rad_s));
     let (mut sw, mut st, mut sv, mut sq, mut sb, mut sq2, mut k) =
         (0.0, 0usize, 0.0, 0.0, 0.0, 0.0, 0usize);
+    let mut out = 0usize;
     for i in from..n {
         let (e, t) = (&est[i], &truth[i]);
         sw += (e.bit_speed_rad_s - t.bit_speed_rad_s).powi(2);
@@ -263,6 +282,7 @@ fn metrics(
         sq += (e.bit_torque_nm - t.bit_torque_nm).powi(2);
         sb += (e.bit_force_n - t.wob_at_bit_n).powi(2);
         sq2 += e.torque_innovation_rms_nm;
+        out += usize::from(e.estimator & EstimatorFlags::OUT_OF_REACH != 0);
         k += 1;
     }
     let kf = k.max(1) as f64;
@@ -273,6 +293,7 @@ fn metrics(
         bit_torque_rms_knm: nm_to_knm((sq / kf).sqrt()),
         wob_rms_kn: n_to_kn((sb / kf).sqrt()),
         quality_knm: nm_to_knm(sq2 / kf),
+        out_of_reach: out as f64 / kf,
     }
 }
 
@@ -348,7 +369,13 @@ pub fn run_case(base: &Config, o: &EvalOptions, c: &Case) -> anyhow::Result<Vec<
         perturb: 0.0,
         hidden: Some(c.hidden),
     };
-    let (samples, truth): (Vec<SurfaceSample>, Vec<Truth>) = SynthStream::new(&tb, &so)?.unzip();
+    let (mut samples, truth): (Vec<SurfaceSample>, Vec<Truth>) =
+        SynthStream::new(&tb, &so)?.unzip();
+    if c.mismatch == Mismatch::TorqueAboveModel {
+        for s in &mut samples {
+            s.surface_torque_nm += OUT_OF_REACH_TORQUE_NM;
+        }
+    }
     let from = (o.converge_s * TRUTH_HZ).round() as usize;
     let true_sev = severities(truth.iter().map(|t| t.bit_speed_rad_s));
     let tail = from.min(samples.len())..samples.len();
@@ -453,6 +480,7 @@ pub fn overall(rs: &[&CaseResult]) -> (Metrics, Metrics) {
             m.bit_torque_rms_knm += x.bit_torque_rms_knm / n;
             m.wob_rms_kn += x.wob_rms_kn / n;
             m.quality_knm += x.quality_knm / n;
+            m.out_of_reach += x.out_of_reach / n;
         }
         m
     };
@@ -465,6 +493,10 @@ fn case_label(c: &Case) -> String {
         Mismatch::Elements(n) => format!(", truth {n} el."),
         Mismatch::Lumped => ", truth lumped".into(),
         Mismatch::ContactStiffness => ", contact K_h ×10".into(),
+        Mismatch::TorqueAboveModel => format!(
+            ", torque {:+.0} kN·m beyond the model",
+            nm_to_knm(OUT_OF_REACH_TORQUE_NM)
+        ),
     };
     format!(
         "{} s{}{} μc {:.3} μs {:.3} γ×{:.2} c×{:.2} W{:+.1}%",
@@ -485,11 +517,11 @@ type Filter = dyn Fn(&CaseResult) -> bool;
 /// The evaluation table (markdown): per case and rate, estimator / open loop, and overall rows.
 pub fn table(results: &[CaseResult]) -> String {
     let mut s = String::from(
-        "| rate | case | true sev. | bit rpm RMS % est / OL (ratio) | stick acc. est / OL | sev. err est / OL | bit torque RMS kN·m est / OL | WOB RMS kN est / OL | quality kN·m |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| rate | case | true sev. | bit rpm RMS % est / OL (ratio) | stick acc. est / OL | sev. err est / OL | bit torque RMS kN·m est / OL | WOB RMS kN est / OL | quality kN·m | out of reach |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let row = |rate: f64, label: &str, sev: String, e: &Metrics, l: &Metrics| {
         format!(
-            "| {rate} Hz | {label} | {sev} | {:.1} / {:.1} ({:.1}×) | {:.3} / {:.3} | {:.2} / {:.2} | {:.2} / {:.2} | {:.1} / {:.1} | {:.2} |\n",
+            "| {rate} Hz | {label} | {sev} | {:.1} / {:.1} ({:.1}×) | {:.3} / {:.3} | {:.2} / {:.2} | {:.2} / {:.2} | {:.1} / {:.1} | {:.2} | {:.1} % |\n",
             e.bit_rpm_rms_pct,
             l.bit_rpm_rms_pct,
             l.bit_rpm_rms_pct / e.bit_rpm_rms_pct.max(1e-9),
@@ -501,7 +533,8 @@ pub fn table(results: &[CaseResult]) -> String {
             l.bit_torque_rms_knm,
             e.wob_rms_kn,
             l.wob_rms_kn,
-            e.quality_knm
+            e.quality_knm,
+            100.0 * e.out_of_reach
         )
     };
     let mut rates: Vec<f64> = results.iter().map(|r| r.rate_hz).collect();
@@ -525,8 +558,15 @@ pub fn table(results: &[CaseResult]) -> String {
                 r.case.mismatch != Mismatch::None
             }),
         ];
+        // The out-of-reach case is not averaged in (module head).
+        let in_reach = |r: &&CaseResult| r.case.mismatch != Mismatch::TorqueAboveModel;
         for (name, f) in groups {
-            let g: Vec<&CaseResult> = rs.iter().copied().filter(|r| f(r)).collect();
+            let g: Vec<&CaseResult> = rs
+                .iter()
+                .copied()
+                .filter(in_reach)
+                .filter(|r| f(r))
+                .collect();
             if g.is_empty() {
                 continue;
             }
