@@ -35,8 +35,7 @@ fn live_line_and_summary_say_the_estimator_is_out_of_reach() {
     assert!(st.success(), "{err}");
     let last_line = err
         .lines()
-        .filter(|l| l.starts_with("t "))
-        .last()
+        .rfind(|l| l.starts_with("t "))
         .unwrap_or_else(|| panic!("no live line:\n{err}"));
     assert!(
         last_line.contains("| estimator out of reach: torque +")
