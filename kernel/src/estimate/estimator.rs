@@ -507,12 +507,20 @@ mod tests {
         let p = params(1e-3);
         let mut o = Estimator::new(p);
         let mut trip = None;
+        let mut last = o.speed_correction();
         for k in 0..200_000 {
             o.update(Some(25e3), None, 0.0, 0.0, 0.0, 600.0, 140e3, 0.0);
             if o.reach().out() && trip.is_none() {
                 trip = Some(k);
             }
             assert!(o.speed_correction().abs() <= p.max_delta + 1e-12);
+            // no step in the twin's top speed: the back-off goes through the injection lag
+            let d = o.speed_correction();
+            assert!(
+                (d - last).abs() <= 2.0 * p.a_inj * p.max_delta + 1e-12,
+                "step {k}"
+            );
+            last = d;
             assert!(o.friction_scale() <= 1.01, "{}", o.friction_scale());
         }
         assert!(trip.unwrap() < 1000, "{trip:?}");
