@@ -64,7 +64,10 @@ fn estimate(i: u64) -> Estimate {
 fn mixed(i: u64) -> Record {
     match i % 3 {
         0 => Record::Input(sample(i)),
-        1 => Record::Estimate(estimate(i)),
+        1 => Record::Estimate {
+            seq: i,
+            estimate: estimate(i),
+        },
         _ => Record::Event {
             t_s: i as f64,
             code: i as u32,
@@ -171,14 +174,33 @@ fn bit_flip_in_payload_is_reported_and_skipped() {
 
 #[test]
 fn any_single_byte_corruption_never_panics() {
-    let (bytes, _) = small_file(4);
+    // A flipped byte in the header is an error; in a record's CRC or payload, that record is
+    // reported and the other three read (four items); in a length field, framing is lost and
+    // the rest of the file is read as whatever frames it happens to hold, each taking at
+    // least its 8-byte head, so the iteration still ends.
+    let (bytes, bounds) = small_file(4);
+    let in_length_field = |at: usize| {
+        bounds[..4]
+            .iter()
+            .any(|&b| (b as usize..b as usize + 4).contains(&at))
+    };
     for at in 0..bytes.len() {
         for flip in [0x01u8, 0x80, 0xff] {
             let mut b = bytes.clone();
             b[at] ^= flip;
-            if let Ok(r) = RecordReader::new(&b[..]) {
-                let n = r.take(100).count();
-                assert!(n <= 5, "byte {at}");
+            let r = RecordReader::new(&b[..]);
+            if at < bounds[0] as usize {
+                assert!(r.is_err(), "header byte {at}");
+                continue;
+            }
+            let n = r.unwrap().take(1000).count();
+            if in_length_field(at) {
+                assert!(
+                    n <= bytes.len() / RECORD_HEAD_LEN as usize + 1,
+                    "byte {at}: {n}"
+                );
+            } else {
+                assert_eq!(n, 4, "byte {at}");
             }
         }
     }
@@ -355,7 +377,8 @@ fn version_3_keeps_the_runner_options_and_older_versions_are_refused() {
         assert_eq!(recs, [mixed(0)]);
     }
     // A version 1 file, byte for byte as the first format wrote it, and a version 2 header:
-    // their payloads are the pre-estimator layouts, so both are refused by version.
+    // their payloads are the pre-estimator layouts, so both are refused by version (and so are
+    // versions 3 and 4: older config layouts, estimate records without their seq).
     let mut v1 = Vec::new();
     v1.extend_from_slice(&MAGIC);
     v1.extend_from_slice(&1u16.to_le_bytes());
@@ -375,10 +398,13 @@ fn version_3_keeps_the_runner_options_and_older_versions_are_refused() {
     h2.version = 2;
     let mut h3 = header().with_runner(Some(runner));
     h3.version = 3;
+    let mut h4 = header().with_runner(Some(runner));
+    h4.version = 4;
     for (old, bytes) in [
         (1u16, v1),
         (2, h2.encode().unwrap()),
         (3, h3.encode().unwrap()),
+        (4, h4.encode().unwrap()),
     ] {
         match RecordReader::new(&bytes[..]) {
             Err(e @ RecordError::UnsupportedVersion { found, supported }) => {
