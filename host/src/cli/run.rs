@@ -156,6 +156,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     println!("{}", cmp.borrow().summary());
     println!("{truth_line}");
+    if let Some(r) = summary.reach.summary() {
+        println!("{r}");
+    }
     println!(
         "kernel restarts {restarts}; {} estimates; rig time {:.1} s in {:.1} s wall",
         summary.report.estimates, so.duration_s, summary.wall_s
