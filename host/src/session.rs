@@ -95,12 +95,13 @@ impl SessionSummary {
             .map(|f| format!(" | {}", f.line()))
             .unwrap_or_default();
         format!(
-            "samples: read {} | rejected {} at the source (unparseable {}, non-finite time {}, backwards time {}) | waiting at the source {} (read, not due yet when the host stopped){faults} | sent {} (+{} resent after reconnects) | consumed {} (by the kernels, each sample once) | kernel rejected {} (NaN/inf time {}, time went back {}) | dropped {} (seq gaps seen by the kernel: overwritten in its input buffer) | not resent {} | recounted {} | unacknowledged {} (in flight at the end) | unaccounted {}; estimates: received {} | lost {} (seq gaps); kernel losses {} reconnects {}; credit stalls {} max in flight {}; {:.2} s wall, {:.0} samples/s",
+            "samples: read {} | rejected {} at the source (unparseable {}, non-finite time {}, backwards time {}){} | waiting at the source {} (read, not due yet when the host stopped){faults} | sent {} (+{} resent after reconnects) | consumed {} (by the kernels, each sample once) | kernel rejected {} (NaN/inf time {}, time went back {}) | dropped {} (seq gaps seen by the kernel: overwritten in its input buffer) | not resent {} | recounted {} | unacknowledged {} (in flight at the end) | unaccounted {}; estimates: received {} | lost {} (seq gaps); kernel losses {} reconnects {}; credit stalls {} max in flight {}; {:.2} s wall, {:.0} samples/s",
             s.read,
             s.rejected(),
             s.rejected_parse,
             s.rejected_nonfinite_time,
             s.rejected_backwards_time,
+            s.link.line(),
             {
                 // Admitted by the source but not taken by the next stage (the fault injector,
                 // or the host loop): a paced file holds its next sample until it is due.

@@ -10,12 +10,13 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use super::args::{ConfigArg, WaitArg};
+use crate::ingest::Channel;
 use crate::link::host_end::FlowControl;
 use crate::link::transport::{SAMPLE_BUFFER, install_stop_signal_handler};
 use crate::session::{self, SessionOptions};
 use crate::source::faulty::{FaultSpec, FaultySource};
 use crate::source::wits0_link::DEFAULT_KEEPALIVE_S;
-use crate::source::{self, Pace, SourceSpec, Wits0Link};
+use crate::source::{self, Pace, SourceSpec, Wits0Link, Wits0Units};
 
 /// Arguments of `drilltwin host`.
 #[derive(Debug, clap::Args)]
@@ -53,6 +54,10 @@ pub struct Args {
     /// other servers ignore it (item 0111 with the null value -9999).
     #[arg(long, default_value_t = DEFAULT_KEEPALIVE_S)]
     wits_keepalive: f64,
+    /// WITS0: the units the feed sends, `metric` (record 01: KDN, KNM, M, KPA, L/M) or `fps`
+    /// (US: KLB, KFLB, F, PSI, GPM). The item → channel [unit] table is printed at start.
+    #[arg(long, default_value = "metric")]
+    wits_units: Wits0Units,
     /// Flow control: `credit:N` (at most N samples unacknowledged, 1..=128; default
     /// credit:64) or `overwrite` (never wait; overwritten samples are counted as dropped).
     #[arg(long, default_value = "credit:64", hide = true)]
@@ -86,6 +91,41 @@ impl std::str::FromStr for FlowArg {
     }
 }
 
+/// What a WITS0 session should be warned about at start, once: a stdin replay without
+/// `--rate-hz` (frames carry no time we decode, so rig time is the arrival time and a file is
+/// squeezed into the time it takes to read), and a config with the tool on while the item map
+/// has no tool-state channel (the twin then runs with the tool off).
+fn wits0_warnings(
+    input: &SourceSpec,
+    rate_hz: Option<f64>,
+    units: Wits0Units,
+    tool_enabled: bool,
+) -> Vec<String> {
+    let mut w = Vec::new();
+    if *input == SourceSpec::Wits0Stdin && rate_hz.is_none() {
+        w.push(
+            "WITS0 on stdin without --rate-hz: DATE/TIME items (0105/0106) are not decoded, so \
+             each frame's rig time is its arrival time; a file replayed this way is squeezed into \
+             the time it takes to read (pass --rate-hz R, the rate the frames were written at)"
+                .to_string(),
+        );
+    }
+    let has_tool = units
+        .item_map()
+        .entries()
+        .iter()
+        .any(|e| e.channel == Channel::ToolOn);
+    if tool_enabled && !has_tool {
+        w.push(format!(
+            "the config has the tool on (tool.enabled = true) but the WITS0 item map ({}) has no \
+             tool-state channel: the twin runs with the tool OFF (health flag HELD_TOOL = 256 on every \
+             estimate); use a CSV input with a tool_on column, or a config with tool.enabled = false",
+            units.name()
+        ));
+    }
+    w
+}
+
 /// Run it.
 pub fn run(a: Args) -> anyhow::Result<()> {
     let (cfg, _) = a.config.load_compiled()?;
@@ -97,7 +137,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     );
     let link = Wits0Link {
         keepalive: (a.wits_keepalive > 0.0).then(|| Duration::from_secs_f64(a.wits_keepalive)),
+        units: a.wits_units,
+        ..Wits0Link::default()
     };
+    if !matches!(a.input, SourceSpec::Csv(_)) {
+        for w in wits0_warnings(&a.input, a.rate_hz, a.wits_units, cfg.tool.enabled) {
+            eprintln!("warning: {w}");
+        }
+    }
     let mut src = source::open(&a.input, a.pace, a.rate_hz, link)?;
     let opts = SessionOptions {
         instance: a.instance,
@@ -147,4 +194,22 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         anyhow::bail!("not every sample/estimate is accounted for");
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wits0_replay_and_tool_warnings_only_when_they_apply() {
+        let stdin = SourceSpec::Wits0Stdin;
+        let tcp = SourceSpec::Wits0Tcp("h:1".into());
+        let w = wits0_warnings(&stdin, None, Wits0Units::Metric, true);
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert!(w[0].contains("without --rate-hz"), "{w:?}");
+        assert!(w[1].contains("no tool-state channel"), "{w:?}");
+        assert!(wits0_warnings(&stdin, Some(100.0), Wits0Units::Fps, false).is_empty());
+        // A live feed is stamped by the receive clock on purpose: no replay warning.
+        assert!(wits0_warnings(&tcp, None, Wits0Units::Metric, false).is_empty());
+    }
 }

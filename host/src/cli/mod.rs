@@ -73,7 +73,7 @@ const HOST_EXAMPLES: &str = "\
 Examples:
   drilltwin kernel --instance rig1 &
   drilltwin host --instance rig1 --input rig.csv --out est.csv --pace max
-  drilltwin host --instance rig1 --input wits0:tcp://10.0.0.5:5000 --record live.rec
+  drilltwin host --instance rig1 --input wits0:tcp://10.0.0.5:5000 --wits-units fps --record live.rec
   cat feed.wits | drilltwin host --instance rig1 --input wits0:- --rate-hz 1
 
 A CSV file needs a time column (`t_s` in seconds, or `time` with ISO 8601 date-times) and a

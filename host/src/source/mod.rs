@@ -5,8 +5,8 @@
 //! | `--input` / use | source |
 //! |---|---|
 //! | `FILE.csv` (any path) | a CSV file ([`file`](mod@file), [`crate::ingest::csv`]), replayed per `--pace` ([`pace`]) |
-//! | `wits0:tcp://HOST:PORT` | WITS0 from a TCP server (we connect; [`wits0_link`]) |
-//! | `wits0:listen://ADDR:PORT` | WITS0 from the first client that connects to us |
+//! | `wits0:tcp://HOST:PORT` | WITS0 from a TCP server (we connect, and reconnect with back-off; [`wits0_link`]) |
+//! | `wits0:listen://ADDR:PORT` | WITS0 from the clients that connect to us, one after the other |
 //! | `wits0:-` | WITS0 on stdin |
 //! | `drilltwin run` | a synthetic rig stream of a truth twin ([`synth`]) |
 //! | an iterator (tests, replay) | [`IterSource`] |
@@ -33,7 +33,7 @@ pub mod wits0_link;
 
 pub use file::csv_source;
 pub use pace::{Pace, PacedSource};
-pub use wits0_link::{Wits0Link, Wits0Source, wits0_source};
+pub use wits0_link::{Wits0Link, Wits0Source, Wits0Units, wits0_source};
 
 /// What a [`SampleSource`] has for the host loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -71,7 +71,7 @@ pub enum SourceSpec {
     Csv(PathBuf),
     /// WITS0 client: connect to `HOST:PORT`.
     Wits0Tcp(String),
-    /// WITS0 server: listen on `ADDR:PORT`, read the first client.
+    /// WITS0 server: listen on `ADDR:PORT`, read each client that connects, one at a time.
     Wits0Listen(String),
     /// WITS0 on stdin.
     Wits0Stdin,
@@ -123,6 +123,39 @@ pub struct SourceStats {
     pub rejected_backwards_time: u64,
     /// Samples handed to the host loop.
     pub passed: u64,
+    /// A network link's connects, losses and time down (zero for files and stdin).
+    pub link: LinkStats,
+}
+
+/// Counts of a network source's link ([`wits0_link`]): how often it was up, lost, retried,
+/// and for how long it was down in all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct LinkStats {
+    /// Connections made (`tcp://`) or clients accepted (`listen://`).
+    pub connects: u64,
+    /// Connections that ended (server closed, reset, client left).
+    pub losses: u64,
+    /// Connect attempts that failed (refused, unreachable, timed out).
+    pub connect_failures: u64,
+    /// Time with no connection after the first failure or loss, ms (the gap in the data),
+    /// summed over the gaps that ended in a new connection.
+    pub down_ms: u64,
+}
+
+impl LinkStats {
+    /// One part of the accounting line, empty if the source has no link.
+    pub fn line(&self) -> String {
+        if self.connects == 0 && self.connect_failures == 0 {
+            return String::new();
+        }
+        format!(
+            " | link: connects {}, lost {}, failed attempts {}, down {:.1} s",
+            self.connects,
+            self.losses,
+            self.connect_failures,
+            self.down_ms as f64 / 1000.0
+        )
+    }
 }
 
 impl SourceStats {
