@@ -6,7 +6,8 @@
 //! ([`replay_cli`]).
 //! Inputs that cannot drive the twin are refused loudly ([`host_input`]); one kernel per
 //! instance, one host per kernel, a clean /dev/shm ([`instance_cli`]); what `run`'s truth is
-//! ([`run_cli`]); completions, `--version`, `--help` examples, `-v`/`-q` ([`cli_docs`]).
+//! ([`run_cli`]); completions, `--version`, `--help` examples, `-v`/`-q` ([`cli_docs`]); WITS0
+//! as rigs run it: units, reconnect, next client, replay and tool warnings ([`wits0_rig`]).
 //! One test binary; each file is a module.
 
 #[path = "../procs/mod.rs"]
@@ -22,3 +23,4 @@ mod replay_cli;
 mod run_cli;
 mod simulate_cli;
 mod tnd_cli;
+mod wits0_rig;
