@@ -621,7 +621,7 @@ mod tests {
         let first = pull_n(&mut src, 2, Duration::from_secs(10));
         assert_eq!(first.len(), 2);
         // US units: 319.2 klbf.
-        assert!((first[0].hook_load_n - 319.2 * 4448.221_615_260_5).abs() < 1.0);
+        assert!((first[0].hook_load_n - 319.2 * 4_448.221_615_260_5).abs() < 1.0);
         let (mut s, _) = l.accept().unwrap();
         s.write_all(b"&&\r\n0116031.5\r\n!!\r\n&&\r\n0116031.5\r\n!!\r\n")
             .unwrap();
