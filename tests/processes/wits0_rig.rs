@@ -30,6 +30,16 @@ fn free_port() -> u16 {
         .port()
 }
 
+/// A kernel for `inst`, given a moment to create its services: a host that opens them at the
+/// same instant can fail both with `HangsInCreation` (an IPC start-up race seen under parallel
+/// test load, not a WITS0 matter).
+fn start_kernel(inst: &str) -> Proc {
+    let k = Proc::spawn("kernel", &["kernel", "--instance", inst], None);
+    k.wait_line("kernel: instance", T);
+    std::thread::sleep(Duration::from_millis(500));
+    k
+}
+
 fn stop_kernel(mut k: Proc, inst: &str) {
     k.term();
     k.wait(T);
@@ -43,8 +53,8 @@ fn us_units_are_read_as_fps_with_the_table_printed_and_replay_warnings_given() {
     let cfg = cfg.to_str().unwrap();
     let wits = dir.path().join("us.wits");
     std::fs::write(&wits, us_frames(300)).unwrap();
-    let inst = "t_wits_units";
-    let k = Proc::spawn("kernel", &["kernel", "--instance", inst], None);
+    let inst = "t_wits0_units";
+    let k = start_kernel(inst);
     for units in ["fps", "metric"] {
         let rec = dir.path().join(format!("{units}.rec"));
         let args = [
@@ -150,7 +160,7 @@ fn a_tcp_feed_not_up_yet_then_dropping_is_reconnected_and_the_accounting_closes(
     let dir = tempfile::tempdir().unwrap();
     let cfg = small_config(dir.path());
     let inst = "t_wits_reconnect";
-    let k = Proc::spawn("kernel", &["kernel", "--instance", inst], None);
+    let k = start_kernel(inst);
     let port = free_port();
     let addr = format!("127.0.0.1:{port}");
     let input = format!("wits0:tcp://{addr}");
@@ -216,7 +226,7 @@ fn a_listening_host_reads_the_next_client_after_one_leaves() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = small_config(dir.path());
     let inst = "t_wits_listen";
-    let k = Proc::spawn("kernel", &["kernel", "--instance", inst], None);
+    let k = start_kernel(inst);
     let port = free_port();
     let addr = format!("127.0.0.1:{port}");
     let input = format!("wits0:listen://{addr}");

@@ -10,7 +10,6 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use super::args::{ConfigArg, WaitArg};
-use crate::ingest::Channel;
 use crate::link::host_end::FlowControl;
 use crate::link::transport::{SAMPLE_BUFFER, install_stop_signal_handler};
 use crate::session::{self, SessionOptions};
@@ -91,41 +90,6 @@ impl std::str::FromStr for FlowArg {
     }
 }
 
-/// What a WITS0 session should be warned about at start, once: a stdin replay without
-/// `--rate-hz` (frames carry no time we decode, so rig time is the arrival time and a file is
-/// squeezed into the time it takes to read), and a config with the tool on while the item map
-/// has no tool-state channel (the twin then runs with the tool off).
-fn wits0_warnings(
-    input: &SourceSpec,
-    rate_hz: Option<f64>,
-    units: Wits0Units,
-    tool_enabled: bool,
-) -> Vec<String> {
-    let mut w = Vec::new();
-    if *input == SourceSpec::Wits0Stdin && rate_hz.is_none() {
-        w.push(
-            "WITS0 on stdin without --rate-hz: DATE/TIME items (0105/0106) are not decoded, so \
-             each frame's rig time is its arrival time; a file replayed this way is squeezed into \
-             the time it takes to read (pass --rate-hz R, the rate the frames were written at)"
-                .to_string(),
-        );
-    }
-    let has_tool = units
-        .item_map()
-        .entries()
-        .iter()
-        .any(|e| e.channel == Channel::ToolOn);
-    if tool_enabled && !has_tool {
-        w.push(format!(
-            "the config has the tool on (tool.enabled = true) but the WITS0 item map ({}) has no \
-             tool-state channel: the twin runs with the tool OFF (health flag HELD_TOOL = 256 on every \
-             estimate); use a CSV input with a tool_on column, or a config with tool.enabled = false",
-            units.name()
-        ));
-    }
-    w
-}
-
 /// Run it.
 pub fn run(a: Args) -> anyhow::Result<()> {
     let (cfg, _) = a.config.load_compiled()?;
@@ -141,7 +105,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         ..Wits0Link::default()
     };
     if !matches!(a.input, SourceSpec::Csv(_)) {
-        for w in wits0_warnings(&a.input, a.rate_hz, a.wits_units, cfg.tool.enabled) {
+        for w in
+            source::wits0_link::start_warnings(&a.input, a.rate_hz, a.wits_units, cfg.tool.enabled)
+        {
             eprintln!("warning: {w}");
         }
     }
@@ -194,22 +160,4 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         anyhow::bail!("not every sample/estimate is accounted for");
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn wits0_replay_and_tool_warnings_only_when_they_apply() {
-        let stdin = SourceSpec::Wits0Stdin;
-        let tcp = SourceSpec::Wits0Tcp("h:1".into());
-        let w = wits0_warnings(&stdin, None, Wits0Units::Metric, true);
-        assert_eq!(w.len(), 2, "{w:?}");
-        assert!(w[0].contains("without --rate-hz"), "{w:?}");
-        assert!(w[1].contains("no tool-state channel"), "{w:?}");
-        assert!(wits0_warnings(&stdin, Some(100.0), Wits0Units::Fps, false).is_empty());
-        // A live feed is stamped by the receive clock on purpose: no replay warning.
-        assert!(wits0_warnings(&tcp, None, Wits0Units::Metric, false).is_empty());
-    }
 }

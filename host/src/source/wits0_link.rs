@@ -43,8 +43,8 @@ use anyhow::Context;
 use drilltwin_shared::SurfaceSample;
 
 use super::{CountedSource, LinkStats, Pull, SampleSource, SourceSpec, SourceStats, TimeGate};
-use crate::ingest::invalid_sample;
 use crate::ingest::wits0::{ItemMap, Wits0Config, Wits0Reader};
+use crate::ingest::{Channel, invalid_sample};
 
 /// The Pason handshake / keep-alive frame.
 pub const KEEPALIVE_FRAME: &[u8] = b"&&\r\n0111-9999\r\n!!\r\n";
@@ -286,6 +286,41 @@ fn accept(l: &TcpListener, done: &AtomicBool) -> Option<std::io::Result<TcpStrea
         }
     }
     None
+}
+
+/// What a WITS0 session (`input`) should be warned about at start, once: a stdin replay without
+/// `--rate-hz` (frames carry no time we decode, so rig time is the arrival time and a file is
+/// squeezed into the time it takes to read), and a config with the tool on while the item map
+/// has no tool-state channel (the twin then runs with the tool off).
+pub fn start_warnings(
+    input: &SourceSpec,
+    rate_hz: Option<f64>,
+    units: Wits0Units,
+    tool_enabled: bool,
+) -> Vec<String> {
+    let mut w = Vec::new();
+    if *input == SourceSpec::Wits0Stdin && rate_hz.is_none() {
+        w.push(
+            "WITS0 on stdin without --rate-hz: DATE/TIME items (0105/0106) are not decoded, so \
+             each frame's rig time is its arrival time; a file replayed this way is squeezed into \
+             the time it takes to read (pass --rate-hz R, the rate the frames were written at)"
+                .to_string(),
+        );
+    }
+    let has_tool = units
+        .item_map()
+        .entries()
+        .iter()
+        .any(|e| e.channel == Channel::ToolOn);
+    if tool_enabled && !has_tool {
+        w.push(format!(
+            "the config has the tool on (tool.enabled = true) but the WITS0 item map ({}) has no \
+             tool-state channel: the twin runs with the tool OFF (health flag HELD_TOOL = 256 on every \
+             estimate); use a CSV input with a tool_on column, or a config with tool.enabled = false",
+            units.name()
+        ));
+    }
+    w
 }
 
 /// A WITS0 source: `rate_hz` stamps frames at `k / rate_hz`, else by the receive clock; over
@@ -673,5 +708,18 @@ mod tests {
             Wits0Link::default().keepalive,
             Some(Duration::from_secs(30))
         );
+    }
+
+    #[test]
+    fn wits0_replay_and_tool_warnings_only_when_they_apply() {
+        let stdin = SourceSpec::Wits0Stdin;
+        let tcp = SourceSpec::Wits0Tcp("h:1".into());
+        let w = start_warnings(&stdin, None, Wits0Units::Metric, true);
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert!(w[0].contains("without --rate-hz"), "{w:?}");
+        assert!(w[1].contains("no tool-state channel"), "{w:?}");
+        assert!(start_warnings(&stdin, Some(100.0), Wits0Units::Fps, false).is_empty());
+        // A live feed is stamped by the receive clock on purpose: no replay warning.
+        assert!(start_warnings(&tcp, None, Wits0Units::Metric, false).is_empty());
     }
 }
