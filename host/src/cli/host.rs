@@ -15,7 +15,7 @@ use crate::link::transport::{SAMPLE_BUFFER, install_stop_signal_handler};
 use crate::session::{self, SessionOptions};
 use crate::source::faulty::{FaultSpec, FaultySource};
 use crate::source::wits0_link::DEFAULT_KEEPALIVE_S;
-use crate::source::{self, Pace, SourceSpec, Wits0Link};
+use crate::source::{self, Pace, SourceSpec, Wits0Link, Wits0Units};
 
 /// Arguments of `drilltwin host`.
 #[derive(Debug, clap::Args)]
@@ -53,6 +53,10 @@ pub struct Args {
     /// other servers ignore it (item 0111 with the null value -9999).
     #[arg(long, default_value_t = DEFAULT_KEEPALIVE_S)]
     wits_keepalive: f64,
+    /// WITS0: the units the feed sends, `metric` (record 01: KDN, KNM, M, KPA, L/M) or `fps`
+    /// (US: KLB, KFLB, F, PSI, GPM). The item → channel [unit] table is printed at start.
+    #[arg(long, default_value = "metric")]
+    wits_units: Wits0Units,
     /// Flow control: `credit:N` (at most N samples unacknowledged, 1..=128; default
     /// credit:64) or `overwrite` (never wait; overwritten samples are counted as dropped).
     #[arg(long, default_value = "credit:64", hide = true)]
@@ -97,7 +101,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     );
     let link = Wits0Link {
         keepalive: (a.wits_keepalive > 0.0).then(|| Duration::from_secs_f64(a.wits_keepalive)),
+        units: a.wits_units,
+        ..Wits0Link::default()
     };
+    if !matches!(a.input, SourceSpec::Csv(_)) {
+        for w in
+            source::wits0_link::start_warnings(&a.input, a.rate_hz, a.wits_units, cfg.tool.enabled)
+        {
+            eprintln!("warning: {w}");
+        }
+    }
     let mut src = source::open(&a.input, a.pace, a.rate_hz, link)?;
     let opts = SessionOptions {
         instance: a.instance,
