@@ -126,38 +126,13 @@ impl Resampler {
             if self.interp == Interpolation::Linear && !at_new && span > 0.0 {
                 let w = ((te - prev.source_time_s) / span).clamp(0.0, 1.0);
                 let both = prev.valid.0 & s.valid.0;
-                let lerp = |a: f64, b: f64| a + w * (b - a);
-                if both & Channels::SPEED != 0 {
-                    u.surface_speed_rad_s = lerp(prev.surface_speed_rad_s, s.surface_speed_rad_s);
-                }
-                if both & Channels::WOB != 0 {
-                    u.wob_setpoint_n = lerp(prev.wob_n, s.wob_n);
-                }
-                if both & Channels::TORQUE != 0 {
-                    u.surface_torque_nm = lerp(prev.surface_torque_nm, s.surface_torque_nm);
-                }
-                if both & Channels::HOOK_LOAD != 0 {
-                    u.hook_load_n = lerp(prev.hook_load_n, s.hook_load_n);
-                }
-                if both & Channels::DEPTH != 0 {
-                    u.bit_depth_m = lerp(prev.bit_depth_m, s.bit_depth_m);
-                }
-                if both & Channels::HOLE_DEPTH != 0 {
-                    u.hole_depth_m = lerp(prev.hole_depth_m, s.hole_depth_m);
-                }
-                if both & Channels::BLOCK_POSITION != 0 {
-                    u.block_position_m = lerp(prev.block_position_m, s.block_position_m);
-                }
-                if both & Channels::FLOW != 0 {
-                    u.flow_in_m3_s = lerp(prev.flow_in_m3_s, s.flow_in_m3_s);
-                }
-                if both & Channels::SPEED_SETPOINT != 0 {
-                    u.speed_setpoint_rad_s =
-                        lerp(prev.speed_setpoint_rad_s, s.speed_setpoint_rad_s);
-                }
-                if both & Channels::STANDPIPE_PRESSURE != 0 {
-                    u.standpipe_pressure_pa =
-                        lerp(prev.standpipe_pressure_pa, s.standpipe_pressure_pa);
+                let mut next = to_input(te, s);
+                for (bit, value) in LERPED {
+                    if both & bit != 0 {
+                        let b = *value(&mut next);
+                        let a = value(&mut u);
+                        *a += w * (b - *a);
+                    }
                 }
             }
             out.push(u);
@@ -167,6 +142,23 @@ impl Resampler {
         true
     }
 }
+
+/// The channels linear interpolation blends, each with its valid bit and its value in an input
+/// (the tool state is discrete and always held).
+const LERPED: [(u32, fn(&mut SurfaceInput) -> &mut f64); 10] = [
+    (Channels::SPEED, |u| &mut u.surface_speed_rad_s),
+    (Channels::WOB, |u| &mut u.wob_setpoint_n),
+    (Channels::TORQUE, |u| &mut u.surface_torque_nm),
+    (Channels::HOOK_LOAD, |u| &mut u.hook_load_n),
+    (Channels::DEPTH, |u| &mut u.bit_depth_m),
+    (Channels::HOLE_DEPTH, |u| &mut u.hole_depth_m),
+    (Channels::BLOCK_POSITION, |u| &mut u.block_position_m),
+    (Channels::FLOW, |u| &mut u.flow_in_m3_s),
+    (Channels::SPEED_SETPOINT, |u| &mut u.speed_setpoint_rad_s),
+    (Channels::STANDPIPE_PRESSURE, |u| {
+        &mut u.standpipe_pressure_pa
+    }),
+];
 
 fn to_input(time_s: f64, s: &SurfaceSample) -> SurfaceInput {
     SurfaceInput {
