@@ -143,9 +143,12 @@ impl Resampler {
     }
 }
 
+/// Where one channel's value sits in an input.
+type Field = fn(&mut SurfaceInput) -> &mut f64;
+
 /// The channels linear interpolation blends, each with its valid bit and its value in an input
 /// (the tool state is discrete and always held).
-const LERPED: [(u32, fn(&mut SurfaceInput) -> &mut f64); 10] = [
+const LERPED: [(u32, Field); 10] = [
     (Channels::SPEED, |u| &mut u.surface_speed_rad_s),
     (Channels::WOB, |u| &mut u.wob_setpoint_n),
     (Channels::TORQUE, |u| &mut u.surface_torque_nm),
