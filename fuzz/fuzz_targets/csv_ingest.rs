@@ -1,4 +1,4 @@
-//! CSV ingest: arbitrary bytes as a CSV file (first byte: strict / delimiter / an optional
+//! CSV ingest: arbitrary bytes as a CSV file (first byte: strict / `;` or a sniffed delimiter / an optional
 //! column-mapping TOML before a NUL byte / a small line limit of 64–1024 bytes instead of the
 //! default 64 KiB). Asserted: no panic; the row accounting adds up; sample sequence numbers
 //! count from 0; every time stamp and every valid channel value is finite; heap use is bounded
@@ -20,7 +20,7 @@ fuzz_target!(|data: &[u8]| {
     let mut rest = b.rest();
     let mut opts = CsvOptions {
         strict: mode & 1 == 1,
-        delimiter: if mode & 2 == 2 { b';' } else { b',' },
+        delimiter: (mode & 2 == 2).then_some(b';'),
         ..CsvOptions::default()
     };
     if mode & 8 == 8 {

@@ -85,6 +85,9 @@ pub struct SessionSummary {
     pub faults: Option<InjectedStats>,
     /// The estimator's out-of-reach state over the session ([`ReachTally::summary`]).
     pub reach: ReachTally,
+    /// The source's own report on its input ([`CountedSource::input_report`]: null and bad
+    /// cells per column, time going back), printed with the summary.
+    pub input_report: Vec<String>,
 }
 
 impl SessionSummary {
@@ -387,6 +390,7 @@ pub fn run(
     let result = crate::link::host_end::run_host_source(&host, &mut src, &mut out, stop);
     let wall_s = t0.elapsed().as_secs_f64();
     let source_stats = src.inner.stats();
+    let input_report = src.inner.input_report();
     if let Ok(r) = &result
         && let Some(e) = r.last_estimate
         && let Some(l) = out.live.as_mut()
@@ -423,5 +427,6 @@ pub fn run(
         record_error: rec.error.clone(),
         faults: None,
         reach,
+        input_report,
     })
 }

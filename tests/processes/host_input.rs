@@ -81,3 +81,76 @@ fn files_that_cannot_drive_the_twin_are_refused_and_input_problems_are_warned() 
     assert!(k.wait(T).success(), "{}", k.stderr_text());
     remove_instance_files(inst);
 }
+
+/// An EDR export as rigs hand them over (issue 16 item 1; FINDINGS M1, M2): `;`-separated with
+/// decimal commas, a units row under the header, space-separated date-times, a torque mnemonic
+/// the header rule does not know (`STOR`, read through `--mapping`), hook load in tonnes, null
+/// cells, and a logger restart that sends the clock 2 s back. On main every row was refused
+/// (no time column: the `;` header is one column). Now: the table of how each column is read at
+/// start, every row accounted for, the null cells counted per column in the summary, and the
+/// time reset named with its line — skipped by default, kept as a new segment on request.
+#[test]
+fn an_edr_export_with_a_units_row_and_a_clock_reset_is_read_and_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = small_config(dir.path());
+    let cfg = cfg.to_str().unwrap();
+    let inst = "t_host_edr";
+    let mut k = Proc::spawn("kernel", &["kernel", "--instance", inst], None);
+    let path = data("edr_export.csv");
+    let mapping = data("edr_mapping.toml");
+    for (mode, passed, back) in [("segment", 40, 0), ("skip", 25, 15)] {
+        let out = dir.path().join(format!("edr_{mode}.csv"));
+        let mut args = host_args(inst, &path, cfg, "max");
+        args.extend([
+            "--mapping",
+            &mapping,
+            "--time-back",
+            mode,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let mut h = Proc::spawn(mode, &args, None);
+        let status = h.wait(T);
+        let err = h.stderr_text();
+        assert!(status.success(), "{mode}: {err}");
+        for says in [
+            "delimiter ';' (sniffed from the header), decimal comma accepted, units row on line 2",
+            "time `Date Time`",
+            "`RPM [rpm]`",
+            "→ surface_speed",
+            "`STOR [kN.m]`",
+            "→ surface_torque",
+            "`Hook Load [t]`",
+            "ignored: `Comment`",
+            // The null cells, per column, with the summary.
+            "`STOR [kN.m]` 1 null, 0 bad",
+            "`Hook Load [t]` 1 null, 0 bad",
+            "`WOB [kN]` 1 null, 0 bad",
+            // The clock reset, with its line (the 26th data row is line 28).
+            "line 28: time went back by 1.900 s",
+        ] {
+            assert!(err.contains(says), "{mode}: no `{says}` in:\n{err}");
+        }
+        assert!(
+            err.contains(&format!("sent {passed} (")),
+            "{mode}: expected {passed} passed:\n{err}"
+        );
+        if back > 0 {
+            assert!(
+                err.contains(&format!("{back} rows went back in time")),
+                "{err}"
+            );
+            assert!(err.contains(&format!("backwards time {back})")), "{err}");
+        } else {
+            assert!(
+                err.contains("time went back at 1 row; it started a new segment"),
+                "{err}"
+            );
+        }
+        let rows = std::fs::read_to_string(&out).unwrap().lines().count();
+        assert!(rows > 1, "{mode}: no estimates written");
+    }
+    k.term();
+    assert!(k.wait(T).success(), "{}", k.stderr_text());
+    remove_instance_files(inst);
+}

@@ -10,12 +10,13 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use super::args::{ConfigArg, WaitArg};
+use crate::ingest::csv::TimeBack;
 use crate::link::host_end::FlowControl;
 use crate::link::transport::{SAMPLE_BUFFER, install_stop_signal_handler};
 use crate::session::{self, SessionOptions};
 use crate::source::faulty::{FaultSpec, FaultySource};
 use crate::source::wits0_link::DEFAULT_KEEPALIVE_S;
-use crate::source::{self, Pace, SourceSpec, Wits0Link, Wits0Units};
+use crate::source::{self, FileOptions, Pace, SourceSpec, Wits0Link, Wits0Units};
 
 /// Arguments of `drilltwin host`.
 #[derive(Debug, clap::Args)]
@@ -31,6 +32,17 @@ pub struct Args {
     /// Recording file.
     #[arg(long)]
     record: Option<PathBuf>,
+    /// CSV: a column-mapping TOML file for columns the header rule cannot read
+    /// (`[columns] "TQ" = { channel = "surface_torque", unit = "kft.lbf" }`).
+    #[arg(long)]
+    mapping: Option<PathBuf>,
+    /// CSV: the field delimiter (`,`, `;`, `tab` …); default: sniffed from the header line.
+    #[arg(long, value_parser = source::file::parse_delimiter)]
+    delimiter: Option<u8>,
+    /// CSV: rows whose time goes back: `skip` (dropped, counted) or `segment` (kept, as a new
+    /// segment shifted to follow the previous row).
+    #[arg(long, default_value = "skip")]
+    time_back: TimeBack,
     /// File replay pace: rig | xN | max.
     #[arg(long, default_value = "rig")]
     pace: Pace,
@@ -111,7 +123,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             eprintln!("warning: {w}");
         }
     }
-    let mut src = source::open(&a.input, a.pace, a.rate_hz, link)?;
+    let file = FileOptions {
+        mapping: a.mapping,
+        delimiter: a.delimiter,
+        time_back: a.time_back,
+    };
+    let mut src = source::open(&a.input, a.pace, a.rate_hz, link, &file)?;
     let opts = SessionOptions {
         instance: a.instance,
         config: cfg,
@@ -134,6 +151,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         None => session::run(&opts, src.as_mut(), &mut |_| {}, stop)?,
     };
     eprintln!("{}", s.accounting());
+    for line in &s.input_report {
+        eprintln!("{line}");
+    }
     if let Some(r) = s.reach.summary() {
         eprintln!("{r}");
     }

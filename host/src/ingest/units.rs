@@ -134,6 +134,10 @@ const TABLE: &[(&str, Quantity, f64, &str)] = &[
     ("lbf", Quantity::Force, u::LBF, "lbf"),
     ("kkgf", Quantity::Force, u::KKGF, "kkgf"),
     ("tf", Quantity::Force, u::KKGF, "kkgf"),
+    // Metric tonne(-force), as European rigs log hook load and WOB: 1 t = 1000 kgf.
+    ("t", Quantity::Force, u::KKGF, "kkgf"),
+    ("tonne", Quantity::Force, u::KKGF, "kkgf"),
+    ("tonnes", Quantity::Force, u::KKGF, "kkgf"),
     // Torque.
     ("nm", Quantity::Torque, 1.0, "N.m"),
     ("knm", Quantity::Torque, u::KNM, "kN.m"),
@@ -194,6 +198,10 @@ const TABLE: &[(&str, Quantity, f64, &str)] = &[
     // Time.
     ("s", Quantity::Time, 1.0, "s"),
     ("sec", Quantity::Time, 1.0, "s"),
+    ("ms", Quantity::Time, 1e-3, "ms"),
+    ("min", Quantity::Time, 60.0, "min"),
+    ("h", Quantity::Time, 3600.0, "h"),
+    ("hr", Quantity::Time, 3600.0, "h"),
     // Angle (survey files).
     ("deg", Quantity::Angle, u::DEG, "deg"),
     ("degree", Quantity::Angle, u::DEG, "deg"),

@@ -244,6 +244,9 @@ impl<S: CountedSource> CountedSource for FaultySource<S> {
             ..self.inner.stats()
         }
     }
+    fn input_report(&self) -> Vec<String> {
+        self.inner.input_report()
+    }
 }
 
 #[cfg(test)]

@@ -31,7 +31,7 @@ pub mod pace;
 pub mod synth;
 pub mod wits0_link;
 
-pub use file::csv_source;
+pub use file::{FileOptions, csv_source};
 pub use pace::{Pace, PacedSource};
 pub use wits0_link::{Wits0Link, Wits0Source, Wits0Units, wits0_source};
 
@@ -169,6 +169,12 @@ impl SourceStats {
 pub trait CountedSource: SampleSource {
     /// Counters so far.
     fn stats(&self) -> SourceStats;
+
+    /// Lines for the session summary about the input itself (a CSV file: null and bad cells per
+    /// column, time going back); none by default.
+    fn input_report(&self) -> Vec<String> {
+        Vec::new()
+    }
 }
 
 impl<T: SampleSource + ?Sized> SampleSource for Box<T> {
@@ -180,6 +186,9 @@ impl<T: SampleSource + ?Sized> SampleSource for Box<T> {
 impl<T: CountedSource + ?Sized> CountedSource for Box<T> {
     fn stats(&self) -> SourceStats {
         (**self).stats()
+    }
+    fn input_report(&self) -> Vec<String> {
+        (**self).input_report()
     }
 }
 
@@ -264,9 +273,10 @@ pub fn open(
     pace: Pace,
     rate_hz: Option<f64>,
     link: Wits0Link,
+    file: &FileOptions,
 ) -> anyhow::Result<Box<dyn CountedSource>> {
     match spec {
-        SourceSpec::Csv(p) => csv_source(p, pace),
+        SourceSpec::Csv(p) => csv_source(p, pace, file),
         _ => Ok(Box::new(wits0_source(spec, rate_hz, link)?)),
     }
 }

@@ -44,6 +44,7 @@ pub struct PacedSource<I> {
     gate: TimeGate,
     stats: SourceStats,
     parse_rejects: Box<dyn Fn() -> u64>,
+    report: Option<Box<dyn Fn() -> Vec<String>>>,
     done: bool,
 }
 
@@ -58,8 +59,16 @@ impl<I: Iterator<Item = SurfaceSample>> PacedSource<I> {
             gate: TimeGate::default(),
             stats: SourceStats::default(),
             parse_rejects,
+            report: None,
             done: false,
         }
+    }
+
+    /// Lines for the session summary from the iterator's side (per-column cell counts …).
+    #[must_use]
+    pub fn with_report(mut self, report: Box<dyn Fn() -> Vec<String>>) -> Self {
+        self.report = Some(report);
+        self
     }
 }
 
@@ -110,6 +119,10 @@ impl<I: Iterator<Item = SurfaceSample>> CountedSource for PacedSource<I> {
             read: self.stats.read + (self.parse_rejects)(),
             ..self.stats
         }
+    }
+
+    fn input_report(&self) -> Vec<String> {
+        self.report.as_ref().map(|r| r()).unwrap_or_default()
     }
 }
 

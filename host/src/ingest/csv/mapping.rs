@@ -45,10 +45,13 @@ pub fn split_header(header: &str) -> (String, Option<String>) {
 }
 
 /// How a time column is written.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum TimeFormat {
-    /// Seconds (float), used as is.
-    Seconds,
+    /// A number in a time unit (`s`, `ms`, `min`, `h`), converted to seconds by the factor.
+    Number {
+        /// Seconds per unit of the column (1 for `s`, 0.001 for `ms`, 60 for `min`).
+        seconds_per_unit: f64,
+    },
     /// ISO 8601 / RFC 3339 date-times, converted to seconds since the first sample.
     Iso8601,
     /// Decided by the first non-empty cell.
@@ -147,11 +150,13 @@ pub(super) fn time_format(column: &str, unit: Option<&str>) -> Result<TimeFormat
         None => Ok(TimeFormat::Auto),
         Some(u) if u == "iso8601" || u == "rfc3339" || u == "iso" => Ok(TimeFormat::Iso8601),
         Some(u) => {
-            parse_unit_for(&u, Quantity::Time).map_err(|source| CsvError::Unit {
+            let unit = parse_unit_for(&u, Quantity::Time).map_err(|source| CsvError::Unit {
                 column: column.to_string(),
                 source,
             })?;
-            Ok(TimeFormat::Seconds)
+            Ok(TimeFormat::Number {
+                seconds_per_unit: unit.factor,
+            })
         }
     }
 }
@@ -185,10 +190,10 @@ pub(super) fn channel_target(
 /// Resolve a header cell by the column rule (no mapping).
 pub fn resolve_header(header: &str) -> Result<ColumnTarget, CsvError> {
     let (name, unit) = split_header(header);
-    let lname = name.to_ascii_lowercase();
+    let lname = name.to_ascii_lowercase().replace([' ', '-', '/'], "_");
     if matches!(
         lname.as_str(),
-        "t" | "time" | "timestamp" | "datetime" | "date_time"
+        "t" | "time" | "timestamp" | "time_stamp" | "datetime" | "date_time" | "date_and_time"
     ) {
         return Ok(ColumnTarget::Time(time_format(header, unit.as_deref())?));
     }

@@ -22,10 +22,24 @@
 //!
 //! # Time
 //!
-//! The time column (`t`, `time`, `timestamp`, `datetime`) holds either seconds (a float, used as
-//! is) or ISO 8601 / RFC 3339 date-times (`2024-03-01T12:00:00.250Z`, with `Z` or an offset;
-//! without an offset UTC is assumed), converted to seconds since the first sample. With unit
-//! `s` it must be seconds; without a unit the first non-empty cell decides.
+//! The time column (`t`, `time`, `timestamp`, `datetime`, `date time`, `date/time`) holds either
+//! a number in a time unit (`s`, `ms`, `min`, `h`; converted to seconds) or ISO 8601 / RFC 3339
+//! date-times (`2024-03-01T12:00:00.250Z`, with `Z` or an offset; without an offset UTC is
+//! assumed; a space instead of the `T` and `/` in the date are accepted, as spreadsheets and EDR
+//! exports write them), converted to seconds since the first sample. With a time unit it must
+//! be a number; without a unit the first non-empty cell decides. A row whose time is before the
+//! previous row's is skipped (dropped by the source's time gate, warned with its line) or starts
+//! a new segment ([`TimeBack`]).
+//!
+//! # Delimiter, units row, decimal comma
+//!
+//! The delimiter is given ([`CsvOptions::delimiter`], `--delimiter`) or sniffed from the header
+//! line: the most frequent of `,`, `;` and tab outside quotes. With `;` or tab, a number with
+//! one comma and no point is read with a decimal comma (`12,5`). A line under the header in
+//! which no cell is a number or a date-time and at least one cell is a unit (`rpm`, `kN.m`,
+//! `(klbf)`) is a *units row*, as EDR exports write them: each of its units is attached to
+//! the header above it (`RPM` + `rpm` → `RPM [rpm]`; a header with its own unit must agree).
+//! It is not a data row (not counted in [`CsvStats::rows`]); line numbers stay the file's.
 //!
 //! # Bad input
 //!
@@ -154,6 +168,30 @@ pub enum CsvError {
         line: u64,
         /// The limit, bytes.
         limit_bytes: usize,
+    },
+    /// A header that carries a unit and a units row that says another.
+    #[error("column `{column}`: the units row says `{row_unit}`, the header another unit")]
+    UnitsRowDisagrees {
+        /// Header text of the column.
+        column: String,
+        /// The units-row cell.
+        row_unit: String,
+    },
+    /// The time went back (see [`TimeBack`]); `shift_s` is the new segment's total shift, or
+    /// `None` when the rows are skipped.
+    #[error("line {line}: time went back by {back_s:.3} s; {}", match shift_s {
+        None => format!("rows are dropped (counted as backwards time) until the time passes {until_s} s again; `--time-back segment` keeps them as a new segment"),
+        Some(s) => format!("a new segment starts here, its times shifted by {s:.3} s"),
+    })]
+    TimeBack {
+        /// Line number.
+        line: u64,
+        /// How far back, s.
+        back_s: f64,
+        /// Skip: the time (in the file's own time scale) to pass; segment: unused context.
+        until_s: f64,
+        /// The shift of the new segment, s, or `None` (skip).
+        shift_s: Option<f64>,
     },
     /// A row with the wrong number of fields (row skipped).
     #[error("line {line}: {found} fields, header has {expected} (row skipped)")]

@@ -1,17 +1,19 @@
-//! The CSV surface reader ([`CsvSurfaceReader`]): header → columns, rows → [`SurfaceSample`]s
-//! in SI (null tokens, bad cells, skipped rows and their diagnostics, strict mode, the time
-//! column in seconds or ISO 8601), counted in [`CsvStats`].
+//! The CSV surface reader ([`CsvSurfaceReader`]): the delimiter (given or sniffed from the
+//! header line), header → columns (with an optional units row under the header), rows →
+//! [`SurfaceSample`]s in SI (null tokens, bad cells, skipped rows and their diagnostics, strict
+//! mode, the time column as a number in a time unit or ISO 8601, time going back), counted in
+//! [`CsvStats`] and per column ([`CsvSurfaceReader::column_counts`]).
 
 use std::collections::VecDeque;
 use std::fs::File;
-use std::io::{BufReader, Read};
+use std::io::{BufReader, Chain, Cursor, Read};
 use std::path::Path;
 
 use drilltwin_shared::SurfaceSample;
 use time::format_description::well_known::{Iso8601, Rfc3339};
 use time::{OffsetDateTime, PrimitiveDateTime};
 
-use super::super::units::Unit;
+use super::super::units::{Quantity, Unit, parse_unit};
 use super::super::{Channel, ChannelUpdate, clip, push_bounded};
 
 use super::*;
@@ -23,8 +25,12 @@ pub struct CsvOptions {
     pub mapping: Option<CsvMapping>,
     /// Stop at the first bad row (yielding its error) instead of counting and going on.
     pub strict: bool,
-    /// Field delimiter.
-    pub delimiter: u8,
+    /// Field delimiter; `None`: sniffed from the header line (the most frequent of `,`, `;` and
+    /// tab outside quotes; `,` when none occurs). With a delimiter other than `,` a decimal
+    /// comma is accepted in numbers (`12,5` = 12.5), as European spreadsheet exports write them.
+    pub delimiter: Option<u8>,
+    /// What to do with rows whose time is before the previous row's ([`TimeBack`]).
+    pub time_back: TimeBack,
     /// Cell texts meaning "no value" (compared case-insensitively, after trimming). An empty
     /// cell always means "no value".
     pub null_tokens: Vec<String>,
@@ -51,7 +57,8 @@ impl Default for CsvOptions {
         Self {
             mapping: None,
             strict: false,
-            delimiter: b',',
+            delimiter: None,
+            time_back: TimeBack::Skip,
             null_tokens: ["nan", "null", "na", "n/a", "none"]
                 .map(String::from)
                 .to_vec(),
@@ -60,6 +67,45 @@ impl Default for CsvOptions {
             max_line_bytes: DEFAULT_MAX_LINE_BYTES,
         }
     }
+}
+
+/// What the reader does with a row whose time is before the previous row's (a logger restart,
+/// a clock reset, two files appended).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TimeBack {
+    /// Pass the rows on as they are: the source's time gate drops them (counted as "backwards
+    /// time") until the time passes the last good row's again. Warned with the line number
+    /// where each such run starts.
+    #[default]
+    Skip,
+    /// Start a new segment: from that row on, times are shifted so that the row follows the
+    /// previous one by the last positive time step; every later row keeps its spacing. Warned
+    /// with the line number and the shift.
+    Segment,
+}
+
+impl std::str::FromStr for TimeBack {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "skip" => Ok(Self::Skip),
+            "segment" => Ok(Self::Segment),
+            _ => Err(format!("unknown --time-back {s:?}: use skip or segment")),
+        }
+    }
+}
+
+/// Null and bad cells of one channel column ([`CsvSurfaceReader::column_counts`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ColumnCounts {
+    /// Header text of the column (with the unit of a units row, if there was one).
+    pub header: String,
+    /// The channel it feeds.
+    pub channel: Channel,
+    /// Cells that were empty or a null token / sentinel.
+    pub null: u64,
+    /// Cells that could not be parsed.
+    pub bad: u64,
 }
 
 /// Counts of everything read: `rows == rows_ok + rows_bad + rows_skipped`.
@@ -85,6 +131,26 @@ pub(super) struct Column {
     header: String,
     channel: Channel,
     unit: Unit,
+    null: u64,
+    bad: u64,
+}
+
+/// The input with the header line read ahead (for sniffing) and put back in front.
+type Ahead<R> = Chain<Cursor<Vec<u8>>, R>;
+
+/// Time-going-back bookkeeping ([`TimeBack`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct TimeTrack {
+    /// Time of the last row that did not go back (shifted), s.
+    last: Option<f64>,
+    /// The last positive time step, s.
+    step: f64,
+    /// Shift added to every row from the current segment on, s.
+    offset: f64,
+    /// In a run of rows that go back (skip mode).
+    going_back: bool,
+    /// Rows that went back (skip mode) or started a new segment (segment mode).
+    rows: u64,
 }
 
 /// Reads CSV surface data as an iterator of [`SurfaceSample`]s (seq from 0, `source_time_s`
@@ -93,8 +159,13 @@ pub(super) struct Column {
 /// Not strict: yields only `Ok` samples, except a fatal I/O error (yielded once, then the end).
 /// Strict: the first problem is yielded as `Err` and ends the iteration.
 pub struct CsvSurfaceReader<R> {
-    pub(super) rdr: ::csv::Reader<LineBound<R>>,
+    pub(super) rdr: ::csv::Reader<LineBound<Ahead<R>>>,
     opts: CsvOptions,
+    delimiter: u8,
+    decimal_comma: bool,
+    units_row: bool,
+    pending: Option<Result<::csv::StringRecord, ::csv::Error>>,
+    time_track: TimeTrack,
     headers: Vec<String>,
     time_index: usize,
     time_format: TimeFormat,
@@ -122,24 +193,54 @@ impl CsvSurfaceReader<BufReader<File>> {
 }
 
 impl<R: Read> CsvSurfaceReader<R> {
-    /// Read the header and resolve every column.
-    pub fn new(inner: R, opts: CsvOptions) -> Result<Self, CsvError> {
+    /// Read the header (and a units row under it, if there is one) and resolve every column.
+    pub fn new(mut inner: R, opts: CsvOptions) -> Result<Self, CsvError> {
+        let head = read_first_line(&mut inner, opts.max_line_bytes).map_err(|e| CsvError::Csv {
+            line: 1,
+            message: e.to_string(),
+        })?;
+        let delimiter = opts.delimiter.unwrap_or_else(|| sniff_delimiter(&head));
         let mut rdr = ::csv::ReaderBuilder::new()
-            .delimiter(opts.delimiter)
+            .delimiter(delimiter)
             .flexible(true)
             .trim(::csv::Trim::All)
-            .from_reader(LineBound::new(inner, opts.max_line_bytes, opts.delimiter));
-        let headers: Vec<String> = rdr
+            .from_reader(LineBound::new(
+                Cursor::new(head).chain(inner),
+                opts.max_line_bytes,
+                delimiter,
+            ));
+        let raw_headers: Vec<String> = rdr
             .headers()
             .map_err(|e| CsvError::from_csv(&e))?
             .iter()
             .map(String::from)
             .collect();
+        let mut first = ::csv::StringRecord::new();
+        let pending = match rdr.read_record(&mut first) {
+            Ok(true) => Some(Ok(first)),
+            Ok(false) => None,
+            Err(e) => Some(Err(e)),
+        };
+        let decimal_comma = delimiter != b',';
+        let units = match &pending {
+            Some(Ok(r)) if is_units_row(r, decimal_comma) => Some(r.clone()),
+            _ => None,
+        };
+        let mut headers = raw_headers.clone();
+        if let Some(u) = &units {
+            for (h, cell) in headers.iter_mut().zip(u.iter()) {
+                *h = with_unit_of_row(h, cell)?;
+            }
+        }
         let mut time: Option<(usize, TimeFormat)> = None;
         let mut columns: Vec<Column> = Vec::new();
         let mut ignored = Vec::new();
         for (index, header) in headers.iter().enumerate() {
-            let target = match opts.mapping.as_ref().and_then(|m| m.get(header)) {
+            let mapped = opts
+                .mapping
+                .as_ref()
+                .and_then(|m| m.get(&raw_headers[index]).or_else(|| m.get(header)));
+            let target = match mapped {
                 Some(t) => t,
                 None => resolve_header(header)?,
             };
@@ -167,6 +268,8 @@ impl<R: Read> CsvSurfaceReader<R> {
                         header: header.clone(),
                         channel,
                         unit,
+                        null: 0,
+                        bad: 0,
                     });
                 }
                 ColumnTarget::Ignore => ignored.push(header.clone()),
@@ -176,6 +279,11 @@ impl<R: Read> CsvSurfaceReader<R> {
         Ok(Self {
             rdr,
             opts,
+            delimiter,
+            decimal_comma,
+            units_row: units.is_some(),
+            pending: if units.is_some() { None } else { pending },
+            time_track: TimeTrack::default(),
             headers,
             time_index,
             time_format,
@@ -189,6 +297,44 @@ impl<R: Read> CsvSurfaceReader<R> {
             reported: 0,
             done: false,
         })
+    }
+
+    /// The field delimiter in use (given, or sniffed from the header line).
+    pub fn delimiter(&self) -> u8 {
+        self.delimiter
+    }
+
+    /// Whether the line under the header was a units row (read as the columns' units, not as
+    /// data).
+    pub fn has_units_row(&self) -> bool {
+        self.units_row
+    }
+
+    /// The time column's header and how its values are read (`Auto` until the first value).
+    pub fn time_column(&self) -> (&str, TimeFormat) {
+        (
+            self.headers.get(self.time_index).map_or("", String::as_str),
+            self.time_format,
+        )
+    }
+
+    /// Null and bad cells per channel column so far.
+    pub fn column_counts(&self) -> Vec<ColumnCounts> {
+        self.columns
+            .iter()
+            .map(|c| ColumnCounts {
+                header: c.header.clone(),
+                channel: c.channel,
+                null: c.null,
+                bad: c.bad,
+            })
+            .collect()
+    }
+
+    /// Rows whose time went back (skip mode: passed on for the time gate to drop; segment mode:
+    /// the rows that started a new segment).
+    pub fn time_back_rows(&self) -> u64 {
+        self.time_track.rows
     }
 
     /// The channels read, with the column feeding each and its unit.
@@ -258,14 +404,19 @@ impl<R: Read> CsvSurfaceReader<R> {
 
     fn parse_time(&mut self, cell: &str) -> Option<f64> {
         if self.time_format == TimeFormat::Auto {
-            self.time_format = if parse_finite(cell).is_some() {
-                TimeFormat::Seconds
+            self.time_format = if parse_number(cell, self.decimal_comma).is_some() {
+                TimeFormat::Number {
+                    seconds_per_unit: 1.0,
+                }
             } else {
                 TimeFormat::Iso8601
             };
         }
         match self.time_format {
-            TimeFormat::Seconds | TimeFormat::Auto => parse_finite(cell),
+            TimeFormat::Number { seconds_per_unit } => {
+                parse_number(cell, self.decimal_comma).map(|v| v * seconds_per_unit)
+            }
+            TimeFormat::Auto => parse_number(cell, self.decimal_comma),
             TimeFormat::Iso8601 => {
                 let dt = parse_datetime(cell)?;
                 let origin = *self.origin.get_or_insert(dt);
@@ -315,31 +466,39 @@ impl<R: Read> CsvSurfaceReader<R> {
                 value,
             });
         };
+        let t = self.track_time(t, line);
         let mut update = ChannelUpdate::new();
-        for c in &self.columns {
-            let cell = record.get(c.index).unwrap_or("");
+        for i in 0..self.columns.len() {
+            let (index, channel, unit) = {
+                let c = &self.columns[i];
+                (c.index, c.channel, c.unit)
+            };
+            let cell = record.get(index).unwrap_or("");
             if self.is_null_token(cell) {
-                update.set_null(c.channel);
+                update.set_null(channel);
                 self.stats.cells_null += 1;
+                self.columns[i].null += 1;
                 continue;
             }
-            let raw = if c.channel == Channel::ToolOn {
+            let raw = if channel == Channel::ToolOn {
                 parse_flag(cell)
             } else {
-                parse_finite(cell)
+                parse_number(cell, self.decimal_comma)
             };
             match raw {
-                Some(v) if self.is_null_value(v) && c.channel != Channel::ToolOn => {
-                    update.set_null(c.channel);
+                Some(v) if self.is_null_value(v) && channel != Channel::ToolOn => {
+                    update.set_null(channel);
                     self.stats.cells_null += 1;
+                    self.columns[i].null += 1;
                 }
-                Some(v) => update.set(c.channel, c.unit.to_si(v)),
+                Some(v) => update.set(channel, unit.to_si(v)),
                 None => {
-                    update.set_null(c.channel);
+                    update.set_null(channel);
                     self.stats.cells_bad += 1;
+                    self.columns[i].bad += 1;
                     problems.push(CsvError::BadValue {
                         line,
-                        column: clip(&c.header, HEADER_QUOTE_MAX),
+                        column: clip(&self.columns[i].header, HEADER_QUOTE_MAX),
                         value: clip(cell, QUOTE_MAX),
                     });
                 }
@@ -347,10 +506,164 @@ impl<R: Read> CsvSurfaceReader<R> {
         }
         Ok(update.to_sample(self.seq, t, t))
     }
+
+    /// Apply [`CsvOptions::time_back`] to the row time `t` (s) of line `line`: the time to use.
+    fn track_time(&mut self, t: f64, line: u64) -> f64 {
+        let tr = &mut self.time_track;
+        let shifted = t + tr.offset;
+        let Some(last) = tr.last else {
+            tr.last = Some(shifted);
+            return shifted;
+        };
+        if shifted >= last {
+            if shifted > last {
+                tr.step = shifted - last;
+            }
+            tr.going_back = false;
+            tr.last = Some(shifted);
+            return shifted;
+        }
+        let back_s = last - shifted;
+        match self.opts.time_back {
+            TimeBack::Skip => {
+                tr.rows += 1;
+                let first = !tr.going_back;
+                tr.going_back = true;
+                if first {
+                    self.report(CsvError::TimeBack {
+                        line,
+                        back_s,
+                        until_s: last - self.time_track.offset,
+                        shift_s: None,
+                    });
+                }
+                shifted
+            }
+            TimeBack::Segment => {
+                tr.rows += 1;
+                let shift = back_s + tr.step;
+                tr.offset += shift;
+                let t_new = shifted + shift;
+                tr.last = Some(t_new);
+                self.report(CsvError::TimeBack {
+                    line,
+                    back_s,
+                    until_s: last - self.time_track.offset + shift,
+                    shift_s: Some(self.time_track.offset),
+                });
+                t_new
+            }
+        }
+    }
 }
 
 pub(super) fn parse_finite(s: &str) -> Option<f64> {
     s.trim().parse::<f64>().ok().filter(|v| v.is_finite())
+}
+
+/// A finite number; with `decimal_comma`, one `,` and no `.` reads as a decimal point.
+pub(super) fn parse_number(s: &str, decimal_comma: bool) -> Option<f64> {
+    let s = s.trim();
+    if decimal_comma && !s.contains('.') && s.matches(',').count() == 1 {
+        return parse_finite(&s.replace(',', "."));
+    }
+    parse_finite(s)
+}
+
+/// The first line of `inner` (with its terminator), at most `limit + 2` bytes (a longer line is
+/// left to [`LineBound`] to refuse). Read byte by byte: it is one line, and nothing past it is
+/// consumed.
+fn read_first_line<R: Read>(inner: &mut R, limit: usize) -> std::io::Result<Vec<u8>> {
+    let mut line = Vec::new();
+    let mut b = [0u8; 1];
+    while line.len() < limit.saturating_add(2) {
+        match inner.read(&mut b) {
+            Ok(0) => break,
+            Ok(_) => {
+                line.push(b[0]);
+                if b[0] == b'\n' {
+                    break;
+                }
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(line)
+}
+
+/// The delimiter of a header line: the most frequent of `,`, `;`, tab outside double quotes
+/// (`,` on a tie or when none occurs).
+pub fn sniff_delimiter(header: &[u8]) -> u8 {
+    let mut counts = [0usize; 3];
+    let mut quoted = false;
+    for &c in header {
+        match c {
+            b'"' => quoted = !quoted,
+            b',' if !quoted => counts[0] += 1,
+            b';' if !quoted => counts[1] += 1,
+            b'\t' if !quoted => counts[2] += 1,
+            _ => {}
+        }
+    }
+    let mut best = (b',', counts[0]);
+    for (d, n) in [(b';', counts[1]), (b'\t', counts[2])] {
+        if n > best.1 {
+            best = (d, n);
+        }
+    }
+    best.0
+}
+
+/// Whether the first row under the header is a units row: no cell is a number or a date-time,
+/// and at least one cell is a unit of a physical quantity (`rpm`, `kN.m`, `klbf`, `m` …).
+fn is_units_row(record: &::csv::StringRecord, decimal_comma: bool) -> bool {
+    let mut physical = false;
+    for cell in record.iter().map(str::trim).filter(|c| !c.is_empty()) {
+        if parse_number(cell, decimal_comma).is_some() || parse_datetime(cell).is_some() {
+            return false;
+        }
+        let cell = cell
+            .strip_prefix('[')
+            .and_then(|c| c.strip_suffix(']'))
+            .or_else(|| cell.strip_prefix('(').and_then(|c| c.strip_suffix(')')))
+            .unwrap_or(cell);
+        if parse_unit(cell).is_ok_and(|u| u.quantity != Quantity::Dimensionless) {
+            physical = true;
+        }
+    }
+    physical
+}
+
+/// The header `h` with the unit of its units-row cell: `RPM` + `rpm` → `RPM [rpm]`. A cell that
+/// is no unit (`date`, `hh:mm:ss`, empty) leaves the header as it is; a header that carries its
+/// own unit must agree with the row.
+fn with_unit_of_row(h: &str, cell: &str) -> Result<String, CsvError> {
+    let cell = cell.trim();
+    let cell = cell
+        .strip_prefix('[')
+        .and_then(|c| c.strip_suffix(']'))
+        .or_else(|| cell.strip_prefix('(').and_then(|c| c.strip_suffix(')')))
+        .unwrap_or(cell)
+        .trim();
+    let Ok(row_unit) = parse_unit(cell) else {
+        return Ok(h.to_string());
+    };
+    if cell.is_empty() || row_unit.quantity == Quantity::Dimensionless {
+        return Ok(h.to_string());
+    }
+    match split_header(h) {
+        (_, Some(own)) => match parse_unit(&own) {
+            Ok(u) if u.quantity == row_unit.quantity && u.factor == row_unit.factor => {
+                Ok(h.to_string())
+            }
+            _ => Err(CsvError::UnitsRowDisagrees {
+                column: h.to_string(),
+                row_unit: cell.to_string(),
+            }),
+        },
+        (name, None) => Ok(format!("{name} [{cell}]")),
+    }
 }
 
 pub(super) fn parse_flag(s: &str) -> Option<f64> {
@@ -361,9 +674,32 @@ pub(super) fn parse_flag(s: &str) -> Option<f64> {
     }
 }
 
-/// Parse an ISO 8601 / RFC 3339 date-time; without an offset, UTC.
+/// Parse an ISO 8601 / RFC 3339 date-time; without an offset, UTC. The date and the time may
+/// be separated by a space instead of `T` (`2024-03-01 12:00:00.250`, as spreadsheets and EDR
+/// exports write them), and the date may use `/` (`2024/03/01`).
 pub fn parse_datetime(s: &str) -> Option<OffsetDateTime> {
     let s = s.trim();
+    let b = s.as_bytes();
+    let normalised;
+    let s = if b.len() > 11
+        && b[..4].iter().all(u8::is_ascii_digit)
+        && matches!(b[4], b'-' | b'/')
+        && b[7] == b[4]
+        && (b[10] == b' ' || b[4] == b'/')
+    {
+        let mut t = s.replacen('/', "-", 2);
+        if t.as_bytes()[10] == b' ' {
+            t.replace_range(10..11, "T");
+        }
+        // A space before the offset (`12:00:00 +01:00`, `12:00:00 Z`) is dropped too.
+        normalised = t
+            .replacen(" +", "+", 1)
+            .replacen(" -", "-", 1)
+            .replacen(" Z", "Z", 1);
+        normalised.as_str()
+    } else {
+        s
+    };
     OffsetDateTime::parse(s, &Rfc3339)
         .or_else(|_| OffsetDateTime::parse(s, &Iso8601::DEFAULT))
         .ok()
@@ -379,7 +715,15 @@ impl<R: Read> Iterator for CsvSurfaceReader<R> {
 
     fn next(&mut self) -> Option<Self::Item> {
         while !self.done {
-            match self.rdr.read_record(&mut self.record) {
+            let read = match self.pending.take() {
+                Some(Ok(r)) => {
+                    self.record = r;
+                    Ok(true)
+                }
+                Some(Err(e)) => Err(e),
+                None => self.rdr.read_record(&mut self.record),
+            };
+            match read {
                 Ok(false) => {
                     self.done = true;
                     return None;

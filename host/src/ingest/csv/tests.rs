@@ -527,7 +527,7 @@ fn a_10_mb_line_fails_fast_with_bounded_memory() {
         }))
     );
     assert!(r.next().is_none());
-    let taken = r.rdr.get_ref().inner.pos;
+    let taken = r.rdr.get_ref().inner.get_ref().1.pos;
     assert!(
         taken <= DEFAULT_MAX_LINE_BYTES + 64 * 1024,
         "read {taken} bytes of a 10 MB line"
@@ -541,4 +541,173 @@ fn datetime_forms() {
     assert!(parse_datetime("2024-03-01T12:00:00+02:00").is_some());
     assert!(parse_datetime("2024-03-01T12:00:00").is_some());
     assert!(parse_datetime("yesterday").is_none());
+    // Spreadsheet / EDR style: a space instead of `T`, `/` in the date, a space before the offset.
+    let iso = parse_datetime("2024-03-01T12:00:00.250Z").unwrap();
+    assert_eq!(parse_datetime("2024-03-01 12:00:00.250"), Some(iso));
+    assert_eq!(parse_datetime("2024/03/01 12:00:00.250"), Some(iso));
+    assert_eq!(parse_datetime("2024-03-01 12:00:00.250 Z"), Some(iso));
+    assert_eq!(parse_datetime("2024-03-01 14:00:00.250 +02:00"), Some(iso));
+    assert!(parse_datetime("2024-03-01 noon").is_none());
+}
+
+#[test]
+fn space_separated_iso_times_are_read() {
+    // FINDINGS' iso_space.csv: every row was refused.
+    let text =
+        "time,rpm\n2024-03-01 12:00:00,60\n2024-03-01 12:00:00.5,61\n2024-03-01 12:00:01,62\n";
+    let (v, st, d) = read(text, CsvOptions::default());
+    assert!(d.is_empty(), "{d:?}");
+    let t: Vec<f64> = v.iter().map(|s| s.source_time_s).collect();
+    assert_eq!(t, vec![0.0, 0.5, 1.0]);
+    assert_eq!(st.rows_ok, 3);
+}
+
+#[test]
+fn delimiter_is_sniffed_and_decimal_comma_accepted_with_it() {
+    assert_eq!(sniff_delimiter(b"t_s;rpm;\"a,b\"\n"), b';');
+    assert_eq!(sniff_delimiter(b"t_s\trpm\ttorque_knm\n"), b'\t');
+    assert_eq!(sniff_delimiter(b"t_s,rpm\n"), b',');
+    assert_eq!(sniff_delimiter(b"t_s\n"), b',');
+    let text = "t_s;surface_rpm;torque_knm\n0,5;60;12,25\n1;61;12\n";
+    let mut r = CsvSurfaceReader::new(text.as_bytes(), CsvOptions::default()).unwrap();
+    assert_eq!(r.delimiter(), b';');
+    let v: Vec<SurfaceSample> = r.by_ref().map(Result::unwrap).collect();
+    assert_eq!(v[0].source_time_s, 0.5);
+    assert_eq!(v[0].surface_torque_nm, 12_250.0);
+    assert_eq!(v[1].surface_torque_nm, 12_000.0);
+    let text = "t_s\tsurface_rpm\n0\t60\n";
+    let (v, _, d) = read(text, CsvOptions::default());
+    assert!(
+        d.is_empty() && close(v[0].surface_speed_rad_s, 2.0 * PI),
+        "{d:?}"
+    );
+    // With `,` as the delimiter a comma is never a decimal point; a given delimiter wins.
+    let text = "t_s;rpm\n0;60\n";
+    let opts = CsvOptions {
+        delimiter: Some(b','),
+        ..CsvOptions::default()
+    };
+    assert!(CsvSurfaceReader::new(text.as_bytes(), opts).is_err());
+}
+
+#[test]
+fn a_units_row_under_the_header_gives_the_units() {
+    let text = "Time,RPM,TQ,Hook Load,WOB,Comment\n\
+                s,rpm,kft.lbf,(klbf),t,\n\
+                0,60,10,100,14,x\n\
+                1,61,11,101,15,y\n";
+    let mapping = CsvMapping::from_toml_str(
+        "[columns]\n\"TQ\" = { channel = \"surface_torque\", unit = \"kft.lbf\" }\n",
+    )
+    .unwrap();
+    let opts = CsvOptions {
+        mapping: Some(mapping),
+        ..CsvOptions::default()
+    };
+    let mut r = CsvSurfaceReader::new(text.as_bytes(), opts).unwrap();
+    assert!(r.has_units_row());
+    let ch: Vec<(Channel, String, &str)> = r
+        .channels()
+        .into_iter()
+        .map(|(c, h, u)| (c, h.to_string(), u.canonical))
+        .collect();
+    assert_eq!(
+        ch,
+        vec![
+            (Channel::SurfaceSpeed, "RPM [rpm]".to_string(), "rpm"),
+            (
+                Channel::SurfaceTorque,
+                "TQ [kft.lbf]".to_string(),
+                "kft.lbf"
+            ),
+            (Channel::HookLoad, "Hook Load [klbf]".to_string(), "klbf"),
+            (Channel::Wob, "WOB [t]".to_string(), "kkgf"),
+        ]
+    );
+    let v: Vec<SurfaceSample> = r.by_ref().map(Result::unwrap).collect();
+    // The units row is not a data row.
+    assert_eq!(v.len(), 2);
+    assert_eq!(r.stats().rows, 2);
+    assert!(close(v[0].surface_speed_rad_s, 2.0 * PI));
+    assert!(close(v[0].wob_n, 14.0 * 9_806.65));
+    // Line numbers stay the file's: the first data row is line 3.
+    let text = "Time,RPM\ns,rpm\n0,60\n1,sixty\n";
+    let (_, _, d) = read(text, CsvOptions::default());
+    assert_eq!(
+        d,
+        vec!["line 4, column `RPM [rpm]`: bad value `sixty`".to_string()]
+    );
+    // A header with its own unit must agree with the row.
+    let text = "Time,RPM (rpm)\ns,rad/s\n0,60\n";
+    let e = CsvSurfaceReader::new(text.as_bytes(), CsvOptions::default()).err();
+    assert!(
+        matches!(e, Some(CsvError::UnitsRowDisagrees { .. })),
+        "{e:?}"
+    );
+    // A first data row is never a units row.
+    let text = "t_s,surface_rpm\n0,60\n";
+    let r = CsvSurfaceReader::new(text.as_bytes(), CsvOptions::default()).unwrap();
+    assert!(!r.has_units_row());
+}
+
+#[test]
+fn time_units_and_tonnes() {
+    let text = "t_ms,surface_rpm,wob_tonne\n0,60,10\n250,60,10\n";
+    let (v, _, d) = read(text, CsvOptions::default());
+    assert!(d.is_empty(), "{d:?}");
+    assert_eq!(v[1].source_time_s, 0.25);
+    assert!(close(v[0].wob_n, 98_066.5));
+    let text = "time (min),surface_rpm\n0,60\n1.5,60\n";
+    let (v, _, _) = read(text, CsvOptions::default());
+    assert_eq!(v[1].source_time_s, 90.0);
+}
+
+#[test]
+fn time_going_back_is_reported_with_its_line_and_skipped_or_segmented() {
+    let text = "t_s,surface_rpm\n0,60\n1,60\n2,60\n0,60\n1,60\n2,60\n3,60\n";
+    // Skip: the rows are passed on (the source's time gate drops them), one warning per run.
+    let mut r = CsvSurfaceReader::new(text.as_bytes(), CsvOptions::default()).unwrap();
+    let t: Vec<f64> = r.by_ref().map(|s| s.unwrap().source_time_s).collect();
+    assert_eq!(t, vec![0.0, 1.0, 2.0, 0.0, 1.0, 2.0, 3.0]);
+    assert_eq!(r.time_back_rows(), 2);
+    let d: Vec<String> = r.diagnostics().map(ToString::to_string).collect();
+    assert_eq!(d.len(), 1, "{d:?}");
+    assert!(
+        d[0].starts_with("line 5: time went back by 2.000 s; rows are dropped"),
+        "{d:?}"
+    );
+    // Segment: a new segment one step after the last row, its spacing kept.
+    let opts = CsvOptions {
+        time_back: TimeBack::Segment,
+        ..CsvOptions::default()
+    };
+    let mut r = CsvSurfaceReader::new(text.as_bytes(), opts).unwrap();
+    let t: Vec<f64> = r.by_ref().map(|s| s.unwrap().source_time_s).collect();
+    assert_eq!(t, vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    assert_eq!(r.time_back_rows(), 1);
+    let d: Vec<String> = r.diagnostics().map(ToString::to_string).collect();
+    assert_eq!(
+        d,
+        vec!["line 5: time went back by 2.000 s; a new segment starts here, its times shifted by 3.000 s".to_string()]
+    );
+}
+
+#[test]
+fn null_and_bad_cells_are_counted_per_column() {
+    let text = "t_s,surface_rpm,torque_knm,wob_kn\n0,60,,1\n1,60,nan,x\n2,,-999.25,2\n";
+    let mut r = CsvSurfaceReader::new(text.as_bytes(), CsvOptions::default()).unwrap();
+    let _: Vec<_> = r.by_ref().collect();
+    let c: Vec<(String, u64, u64)> = r
+        .column_counts()
+        .into_iter()
+        .map(|c| (c.header, c.null, c.bad))
+        .collect();
+    assert_eq!(
+        c,
+        vec![
+            ("surface_rpm".to_string(), 1, 0),
+            ("torque_knm".to_string(), 3, 0),
+            ("wob_kn".to_string(), 0, 1),
+        ]
+    );
 }
