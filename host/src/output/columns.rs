@@ -2,7 +2,8 @@
 //! column per `Estimate` field, its name carrying its display unit, converted once through
 //! `drilltwin_shared::units`. `simulate`'s `timeseries.csv`, `drilltwin host --out` (and
 //! `run`'s `estimates.csv`) and `drilltwin export --csv` are all written from this table
-//! ([`Row`], [`Row::COLUMNS`]), so the same data has the same column name everywhere.
+//! ([`Row`], [`Row::COLUMNS`]), so the same data has the same column name everywhere, and
+//! each number is written at the precision of its display unit ([`precision`], [`Row::cells`]).
 //!
 //! The columns are in the order `export --csv` has always had: the estimate's physics fields,
 //! its health, sweeps and stick state, then the estimator's fields (docs/estimation.md),
@@ -36,9 +37,88 @@ macro_rules! columns {
             pub fn from_estimate(e: &Estimate) -> Self {
                 Self { $( $col: { let $e = e; $value }, )* }
             }
+
+            /// The row as CSV cells, each number at the precision of its column's display
+            /// unit ([`precision`]).
+            pub fn cells(&self) -> [String; ESTIMATE_FIELDS] {
+                [$( Cell::cell(&self.$col, stringify!($col)) ),*]
+            }
         }
     };
 }
+
+/// How a column's numbers are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Precision {
+    /// This many decimals, trailing zeros dropped.
+    Decimals(usize),
+    /// Scientific with this many significant digits (a quantity that lives near zero: the
+    /// solver's residual ratio).
+    Significant(usize),
+}
+
+/// How a column is written, from the display unit its name ends in: the resolution a reader of
+/// the estimates can use, well below the twin's accuracy (0.01 rpm, 1 N, 1 N·m, 1 mm, 1 µs of
+/// time) and far short of f64's 17 digits (`119.99999999999999` becomes `120`). Longest suffix
+/// first; a column without a known unit keeps 6 decimals.
+pub fn precision(column: &str) -> Precision {
+    use Precision::{Decimals, Significant};
+    const RULES: &[(&str, Precision)] = &[
+        ("residual_ratio", Significant(3)),
+        ("_rad_s2", Decimals(3)),
+        ("_m_s", Decimals(5)),
+        ("_rpm", Decimals(2)),
+        ("_knm", Decimals(3)),
+        ("_kn", Decimals(3)),
+        ("_rad", Decimals(5)),
+        ("_ratio", Decimals(5)),
+        ("_s", Decimals(6)),
+        ("_m", Decimals(3)),
+    ];
+    RULES
+        .iter()
+        .find(|(suffix, _)| column.ends_with(suffix))
+        .map_or(Decimals(6), |&(_, p)| p)
+}
+
+/// A column value as a CSV cell.
+trait Cell {
+    fn cell(&self, column: &str) -> String;
+}
+
+impl Cell for f64 {
+    /// At the column's [`precision`], trailing zeros dropped; `-0` is `0`; NaN stays `NaN`.
+    fn cell(&self, column: &str) -> String {
+        if !self.is_finite() {
+            return self.to_string();
+        }
+        let s = match precision(column) {
+            Precision::Decimals(d) => format!("{:.*}", d, self),
+            Precision::Significant(n) => return format!("{:.*e}", n.saturating_sub(1), self),
+        };
+        let s = if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            s.as_str()
+        };
+        if s == "-0" {
+            "0".to_string()
+        } else {
+            s.to_string()
+        }
+    }
+}
+
+macro_rules! int_cell {
+    ($($t:ty),*) => {$(
+        impl Cell for $t {
+            fn cell(&self, _column: &str) -> String {
+                self.to_string()
+            }
+        }
+    )*};
+}
+int_cell!(u8, u16, u32, u64, i8, i16, i32, i64);
 
 columns! {
     /// Twin time at the end of the step, s (from 0 at the first sample in a live session).
@@ -158,6 +238,35 @@ mod tests {
             let col = Row::COLUMNS[Row::SOURCE_FIELDS.iter().position(|s| s == name).unwrap()];
             assert_eq!(changed, [col], "field {name}");
         }
+    }
+
+    #[test]
+    fn cells_have_the_precision_of_their_unit() {
+        let e = Estimate {
+            time_s: 12.345_678_9,
+            bit_speed_rad_s: rpm_to_rad_s(119.999_999_999_999_99),
+            bit_torque_nm: 2_500.000_000_000_001,
+            bit_force_n: -0.000_1,
+            severity: f64::NAN,
+            health: drilltwin_shared::Health(5),
+            ..Estimate::default()
+        };
+        let r = Row::from_estimate(&e);
+        let c = r.cells();
+        let cell = |name: &str| c[Row::COLUMNS.iter().position(|n| *n == name).unwrap()].clone();
+        assert_eq!(cell("t_s"), "12.345679");
+        assert_eq!(cell("bit_rpm"), "120");
+        assert_eq!(cell("bit_torque_knm"), "2.5");
+        assert_eq!(cell("bit_force_kn"), "0");
+        assert_eq!(cell("severity_ratio"), "NaN");
+        assert_eq!(cell("health_bits"), "5");
+        use Precision::{Decimals, Significant};
+        assert_eq!(precision("bit_axial_velocity_m_s"), Decimals(5));
+        assert_eq!(precision("max_contact_depth_m"), Decimals(3));
+        assert_eq!(precision("bit_angular_accel_rad_s2"), Decimals(3));
+        assert_eq!(precision("no_unit"), Decimals(6));
+        assert_eq!(precision("residual_ratio"), Significant(3));
+        assert_eq!(1.234_567e-7.cell("residual_ratio"), "1.23e-7");
     }
 
     #[test]

@@ -26,9 +26,9 @@ impl<W: Write> EstimateCsv<W> {
         Ok(Self { w })
     }
 
-    /// Append one row.
+    /// Append one row, each number at its column's precision ([`super::columns::precision`]).
     pub fn write(&mut self, row: &Row) -> Result<(), ::csv::Error> {
-        self.w.serialize(row)
+        self.w.write_record(row.cells())
     }
 
     /// Flush the buffered rows to the underlying writer.

@@ -487,20 +487,22 @@ fn export_csv_in_display_units() {
     let col = |name: &str| Row::COLUMNS.iter().position(|c| *c == name).unwrap();
     let get = |name: &str| rows[0][col(name)].parse::<f64>().unwrap();
     let e = estimate(1);
-    assert!((get("surface_rpm") - rad_s_to_rpm(12.0)).abs() < 1e-9);
+    // Numbers are written at their column's precision (output::columns::precision): within
+    // half the last digit written.
+    assert!((get("surface_rpm") - rad_s_to_rpm(12.0)).abs() <= 0.005);
     assert_eq!(get("bit_torque_knm"), 8.0);
     assert_eq!(get("surface_torque_knm"), 16.0);
     assert_eq!(get("bit_force_kn"), 100.0);
     assert_eq!(get("hookload_kn"), 1100.0);
     assert_eq!(get("max_contact_force_kn"), 3.0);
-    assert_eq!(get("bit_twist_rad"), e.bit_twist_rad);
+    assert!((get("bit_twist_rad") - e.bit_twist_rad).abs() <= 0.5e-5);
     assert_eq!(get("health_bits"), f64::from(e.health.0));
     assert_eq!(get("stuck_flag"), 0.0);
     // The estimator's fields, in display units.
     assert_eq!(get("torque_innovation_knm"), -0.25);
     assert_eq!(get("torque_innovation_rms_knm"), 0.4);
     assert_eq!(get("hookload_innovation_kn"), 2.0);
-    assert!((get("speed_correction_rpm") - 1.0).abs() < 1e-12);
+    assert!((get("speed_correction_rpm") - 1.0).abs() <= 0.005);
     assert_eq!(get("friction_scale_ratio"), 1.25);
     assert_eq!(get("wob_offset_kn"), -4.0);
     assert_eq!(get("estimator_bits"), f64::from(e.estimator));
