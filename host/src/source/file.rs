@@ -116,7 +116,9 @@ pub fn describe<R: Read>(label: &str, r: &CsvSurfaceReader<R>, opts: &FileOption
     let (time_header, fmt) = r.time_column();
     let fmt = match fmt {
         TimeFormat::Iso8601 => "ISO 8601 date-times → s since the first row".to_string(),
-        TimeFormat::Number { seconds_per_unit } if seconds_per_unit == 1.0 => "s".to_string(),
+        TimeFormat::Number {
+            seconds_per_unit: 1.0,
+        } => "s".to_string(),
         TimeFormat::Number { seconds_per_unit } => format!("× {seconds_per_unit} → s"),
         TimeFormat::Auto => "s or ISO 8601, decided by the first row".to_string(),
     };
