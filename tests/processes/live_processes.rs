@@ -85,8 +85,10 @@ fn hundred_thousand_samples_end_to_end_bit_identical_to_in_process() {
     assert_eq!(csv_out.headers().unwrap(), &Row::COLUMNS[..]);
     let rows: Vec<Row> = csv_out.deserialize().map(|x| x.unwrap()).collect();
     assert_eq!(rows.len(), want.len());
+    // Each row is its estimate written at the columns' precision (output::columns::precision),
+    // exactly: read back and written again, the cells are the same text.
     for (row, e) in rows.iter().zip(&r.estimates) {
-        assert_eq!(*row, Row::from_estimate(e));
+        assert_eq!(row.cells(), Row::from_estimate(e).cells());
     }
     eprintln!(
         "THROUGHPUT {} samples, {} steps in {wall:?}: {:.0} samples/s",
