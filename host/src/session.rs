@@ -16,7 +16,9 @@
 //!   reach), throttled ([`crate::output::live_line`]);
 //! * the final accounting ([`SessionSummary::accounting`]): samples read / sent / consumed /
 //!   rejected / dropped with reasons, estimates received / lost; and the estimator's time out
-//!   of reach with its reasons ([`SessionSummary::reach`], [`crate::output::reach`]).
+//!   of reach with its reasons ([`SessionSummary::reach`], [`crate::output::reach`]); the time
+//!   per operating state and the held / contradicting rig channels ([`SessionSummary::states`],
+//!   [`crate::output::states`]).
 
 use std::cell::RefCell;
 use std::fs::File;
@@ -37,6 +39,7 @@ use crate::output::Row;
 use crate::output::csv::EstimateCsv;
 use crate::output::live_line::LiveLine;
 use crate::output::reach::ReachTally;
+use crate::output::states::StateTally;
 use crate::record::{
     EV_ESTIMATE_GAP, EV_KERNEL_LOST, EV_RECONNECTED, EV_RUNNER_CHANGED, Header, Record, Recorder,
     tool_version,
@@ -85,6 +88,8 @@ pub struct SessionSummary {
     pub faults: Option<InjectedStats>,
     /// The estimator's out-of-reach state over the session ([`ReachTally::summary`]).
     pub reach: ReachTally,
+    /// Time per operating state and the rig-channel flags ([`StateTally::summary`]).
+    pub states: StateTally,
 }
 
 impl SessionSummary {
@@ -218,6 +223,7 @@ struct Out<'a> {
     live: Option<LiveLine>,
     losses: Vec<Duration>,
     reach: ReachTally,
+    states: StateTally,
 }
 
 impl Out<'_> {
@@ -231,6 +237,7 @@ impl Out<'_> {
 impl HostHandler for Out<'_> {
     fn on_estimate(&mut self, e: &EstimateMsg) {
         self.reach.note(&e.estimate);
+        self.states.note(&e.estimate);
         if let Some(l) = self.live.as_mut() {
             l.note(e.estimate.health.0);
             l.set_estimator(self.reach.live_text());
@@ -373,6 +380,7 @@ pub fn run(
             .then(|| LiveLine::new(std::io::stderr().is_terminal())),
         losses: Vec::new(),
         reach: ReachTally::default(),
+        states: StateTally::default(),
     };
     let host = HostOptions::new(opts.instance.clone(), blob)
         .ipc(IpcOptions::new(opts.instance.clone()).wait(opts.wait))
@@ -401,6 +409,7 @@ pub fn run(
     }
     let losses = std::mem::take(&mut out.losses);
     let reach = std::mem::take(&mut out.reach);
+    let states = std::mem::take(&mut out.states);
     drop(out);
     let mut rec = rec.borrow_mut();
     // No kernel ever served the session: a header without runner options.
@@ -423,5 +432,6 @@ pub fn run(
         record_error: rec.error.clone(),
         faults: None,
         reach,
+        states,
     })
 }

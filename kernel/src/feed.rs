@@ -27,10 +27,27 @@
 //! boundary (Option A) is the idealised experiment whose bit force is the set-point itself
 //! (the free-vibration validations step it to 0); it takes no feed.
 //!
+//! Off bottom (issue 14 item 2) the same feed follows the measured gap g between bit and hole
+//! bottom instead (the lift mode, [`FeedParams::lift`]): the target W = W_b − g/C puts the top
+//! g above where it stood when last on bottom (feed WOB W_b): the block's motion, since a
+//! rig's bit depth is the block's. The bit leaves the rock once g > W_b·C and hangs free; it
+//! tags bottom on the way back at the block's speed. The twin decides the mode
+//! (`twin/boundary.rs`).
+//!
 //! The feed is open loop on purpose (a feed-forward from the static compliance, like the
 //! estimator's WOB offset): a loop on the twin's own bit force would close over the nearly
 //! undamped axial modes. For a constant set-point W = W_ref every increment is exactly zero, so
 //! the twin is bit-identical to a fixed top.
+
+/// Time constant of the feed while it follows the measured bit depth off bottom (the lift
+/// mode, issue 14 item 2), s: two stages of 1 s. The target is the measured gap between bit
+/// and hole bottom (already filtered by the operating-state classifier's tracker), which moves
+/// as fast as the block does; 2 s follows a 0.5 m/s trip with a 1 m lag and cuts what is left
+/// of the tracker's noise at the 0.5 Hz axial mode 120-fold (1 + (ω₁·1 s)² ≈ 11 per stage).
+pub const LIFT_TIME_CONSTANT_S: f64 = 2.0;
+/// Largest top speed of the lift mode, m/s: 1.5 m/s, above the fastest block motion of a trip
+/// (≈ 1 m/s), so that it bounds only glitches.
+pub const LIFT_MAX_SPEED_M_S: f64 = 1.5;
 
 /// The feed's parameters for one Δt.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,6 +63,17 @@ pub struct FeedParams {
 }
 
 impl FeedParams {
+    /// The lift mode's parameters ([`LIFT_TIME_CONSTANT_S`], [`LIFT_MAX_SPEED_M_S`]): the same
+    /// two stages on a target expressed as a feed WOB (−gap / C), rate-bounded in speed.
+    pub fn lift(compliance_m_n: f64, dt: f64) -> Self {
+        let rate = if compliance_m_n > 0.0 {
+            LIFT_MAX_SPEED_M_S / compliance_m_n
+        } else {
+            0.0
+        };
+        Self::new(LIFT_TIME_CONSTANT_S, rate, compliance_m_n, dt)
+    }
+
     /// From the feed time constant τ (s, > 0), the rate bound ṙ_max (N/s, > 0), the compliance
     /// (m/N) and Δt (s).
     pub fn new(tau_s: f64, rate_n_s: f64, compliance_m_n: f64, dt: f64) -> Self {

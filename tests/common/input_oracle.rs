@@ -8,9 +8,14 @@
 //! * the tool state is accepted as 0 or 1 only;
 //! * a rig-state channel (bit depth, hole depth, block position, flow, speed set-point,
 //!   standpipe pressure) with its valid bit is held if finite and in range (depths
-//!   `0 ..= MAX_DEPTH_M`, block `BLOCK_POSITION_RANGE_M`, flow `0 ..= MAX_FLOW_M3_S`, speed
-//!   set-point `0 ..= max speed`, pressure `0 ..= MAX_STANDPIPE_PRESSURE_PA`), else
-//!   `INPUT_REJECTED`; it has no `HELD_*` bit;
+//!   `0 ..= MAX_DEPTH_M`, block `BLOCK_POSITION_RANGE_M`, flow
+//!   `−FLOW_ZERO_TOLERANCE_M3_S ..= MAX_FLOW_M3_S`, speed set-point `0 ..= max speed`, pressure
+//!   `0 ..= MAX_STANDPIPE_PRESSURE_PA`), else `INPUT_REJECTED`; bit depth, hole depth, block
+//!   position and flow set `HELD_RIG` when not taken while they hold a value;
+//! * not mirrored: the cross-channel contradictions (bit below the hole, hook load below the
+//!   block while rotating, a bit-depth jump: `Health::CONTRADICTION_MASK`, outside
+//!   `INPUT_MASK`), which the generators of both users never reach (their rig-state channels
+//!   are NaN and the block weight is 0); `kernel/src/twin/input.rs` tests them;
 //! * the time is accepted if finite and not behind the held time; a finite time that stays
 //!   behind for `TIME_REANCHOR_STEPS` consecutive steps (not going back further) becomes the
 //!   new time base.
@@ -21,8 +26,8 @@
 //! package's `drilltwin::…`.
 
 use drilltwin_kernel::twin::{
-    BLOCK_POSITION_RANGE_M, MAX_DEPTH_M, MAX_FLOW_M3_S, MAX_STANDPIPE_PRESSURE_PA,
-    TIME_REANCHOR_STEPS,
+    BLOCK_POSITION_RANGE_M, FLOW_ZERO_TOLERANCE_M3_S, MAX_DEPTH_M, MAX_FLOW_M3_S,
+    MAX_STANDPIPE_PRESSURE_PA, TIME_REANCHOR_STEPS,
 };
 use drilltwin_shared::wire::{Channels, Health, SurfaceInput};
 
@@ -96,13 +101,14 @@ impl InputOracle {
             lim[3],
             &mut held.hook_load_n,
         );
-        for (bit, v, lo, hi, slot) in [
+        for (bit, v, lo, hi, slot, has_held_bit) in [
             (
                 Channels::DEPTH,
                 input.bit_depth_m,
                 0.0,
                 MAX_DEPTH_M,
                 &mut held.bit_depth_m,
+                true,
             ),
             (
                 Channels::HOLE_DEPTH,
@@ -110,6 +116,7 @@ impl InputOracle {
                 0.0,
                 MAX_DEPTH_M,
                 &mut held.hole_depth_m,
+                true,
             ),
             (
                 Channels::BLOCK_POSITION,
@@ -117,13 +124,15 @@ impl InputOracle {
                 BLOCK_POSITION_RANGE_M.0,
                 BLOCK_POSITION_RANGE_M.1,
                 &mut held.block_position_m,
+                true,
             ),
             (
                 Channels::FLOW,
                 input.flow_in_m3_s,
-                0.0,
+                -FLOW_ZERO_TOLERANCE_M3_S,
                 MAX_FLOW_M3_S,
                 &mut held.flow_in_m3_s,
+                true,
             ),
             (
                 Channels::SPEED_SETPOINT,
@@ -131,6 +140,7 @@ impl InputOracle {
                 0.0,
                 lim[0],
                 &mut held.speed_setpoint_rad_s,
+                false,
             ),
             (
                 Channels::STANDPIPE_PRESSURE,
@@ -138,14 +148,17 @@ impl InputOracle {
                 0.0,
                 MAX_STANDPIPE_PRESSURE_PA,
                 &mut held.standpipe_pressure_pa,
+                false,
             ),
         ] {
-            if input.valid.has(bit) {
-                if v.is_finite() && lo <= v && v <= hi {
-                    *slot = v;
-                } else {
-                    h |= Health::INPUT_REJECTED;
-                }
+            let taken = input.valid.has(bit) && v.is_finite() && lo <= v && v <= hi;
+            if input.valid.has(bit) && !taken {
+                h |= Health::INPUT_REJECTED;
+            }
+            if taken {
+                *slot = v;
+            } else if has_held_bit && slot.is_finite() {
+                h |= Health::HELD_RIG;
             }
         }
         if !input.valid.has(Channels::TOOL) {

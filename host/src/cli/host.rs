@@ -137,6 +137,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if let Some(r) = s.reach.summary() {
         eprintln!("{r}");
     }
+    if let Some(r) = s.states.summary() {
+        eprintln!("{r}");
+    }
     if s.report.unaccounted() != 0 {
         anyhow::bail!(
             "{} samples unaccounted for (a bug): {}",

@@ -159,6 +159,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if let Some(r) = summary.reach.summary() {
         println!("{r}");
     }
+    if let Some(r) = summary.states.summary() {
+        println!("{r}");
+    }
     println!(
         "kernel restarts {restarts}; {} estimates; rig time {:.1} s in {:.1} s wall",
         summary.report.estimates, so.duration_s, summary.wall_s

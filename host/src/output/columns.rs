@@ -96,6 +96,12 @@ columns! {
     wob_offset_kn: f64 = wob_offset_n, |e| n_to_kn(e.wob_offset_n);
     /// Estimator state bits (`drilltwin_shared::EstimatorFlags`).
     estimator_bits: u8 = estimator, |e| e.estimator;
+    /// Operating state code (`drilltwin_shared::wire::OperatingState`: 0 unknown, 1 drilling,
+    /// 2 sliding, 3 rotating off bottom, 4 off bottom still, 5 tripping in, 6 tripping out,
+    /// 7 in slips; docs/operating-states.md).
+    operating_state_code: u8 = operating_state, |e| e.operating_state;
+    /// Pumps code (`drilltwin_shared::wire::Pumps`: 0 unknown, 1 off, 2 on).
+    pumps_code: u8 = pumps, |e| e.pumps;
 }
 
 #[cfg(test)]
@@ -116,7 +122,7 @@ mod tests {
             };
             m.insert((*name).into(), j);
         }
-        m.insert("_pad".into(), serde_json::json!([0, 0, 0, 0, 0, 0]));
+        m.insert("_pad".into(), serde_json::json!([0, 0, 0, 0]));
         serde_json::from_value(serde_json::Value::Object(m)).expect("every field named")
     }
 

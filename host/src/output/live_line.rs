@@ -1,5 +1,7 @@
-//! The live status line on stderr (`drilltwin host`, `run`): time, bit rpm, stick state,
-//! severity, the kernel's link state and the health bits seen since the last line, and, when
+//! The live status line on stderr (`drilltwin host`, `run`): time, the operating state and
+//! pumps (names from `drilltwin_shared::wire::OperatingState`), bit rpm, stick state,
+//! severity, the kernel's link state and the health bits seen since the last line (the rig
+//! channels' holds and contradictions among them, [`super::states::RIG_HEALTH`]), and, when
 //! the estimator is out of reach, what [`super::reach`] says of it ("estimator out of reach:
 //! torque +15.0 kN·m above model, open loop"), throttled to every 250 ms on a terminal
 //! (rewritten in place) and every 5 s otherwise (one line each).
@@ -78,9 +80,16 @@ impl LiveLine {
                 health.push_str(name);
             }
         }
+        for (bit, name) in super::states::RIG_HEALTH {
+            if self.health & bit != 0 {
+                health.push(' ');
+                health.push_str(name);
+            }
+        }
         let mut text = format!(
-            "t {:8.2} s | bit {:6.1} rpm | {} | severity {:5.2} | kernel {}{} | est {}",
+            "t {:8.2} s | {} | bit {:6.1} rpm | {} | severity {:5.2} | kernel {}{} | est {}",
             est.input_time_s,
+            super::states::StateTally::live_text(est),
             rad_s_to_rpm(est.bit_speed_rad_s),
             if est.stuck != 0 { "STUCK" } else { "slip " },
             est.severity,

@@ -6,11 +6,16 @@
 //! (from the WOB set-point through [`crate::feed`]) is piecewise constant per step and a change
 //! shifts every relative axial velocity by −Δu̇_top; the rock, fixed in the hole, sits at
 //! u_r − u_top in that frame and moves at −u̇_top. With the applied-force bit (Option A) the
-//! top stays fixed and the bit force is the set-point itself. Then the clock, the top angle θ_top (wrapped:
+//! top stays fixed and the bit force is the set-point itself. Off bottom and in slips (the
+//! operating state, `crate::operation`) the feed follows the measured gap between bit and hole
+//! bottom instead, so the bit hangs free and tagging bottom is a contact event
+//! ([`Twin::feed_target`]). Then the clock, the top angle θ_top (wrapped:
 //! it only feeds periodic terms), the WOB harmonic `W_a sin(n θ_top)` (§3.2), and the time since
-//! the impact tool was switched on (§5).
+//! the impact tool was switched on (§5; the tool runs while its channel says so and, with a
+//! flow channel, the flow is at or above its rated minimum).
 
 use super::{StepLoads, Twin};
+use crate::feed::FeedParams;
 use crate::loads::bit::Axial;
 
 impl<const N: usize> Twin<N> {
@@ -32,9 +37,20 @@ impl<const N: usize> Twin<N> {
         // free-vibration validations step it to 0), with the top fixed.
         let v_before = self.feed.speed_m_s();
         let (w_feed, top_u, top_v) = match self.model.bit_axial {
-            Axial::RockSpring { .. } => self.feed.step(&self.feed_params, w0),
+            Axial::RockSpring { .. } => {
+                let (w_set, p) = self.feed_target(w0);
+                let lifting = p != self.feed_params;
+                let out = self.feed.step(&p, w_set);
+                if !lifting {
+                    self.lift_base_n = out.0;
+                }
+                out
+            }
             Axial::Force => (w0, 0.0, 0.0),
         };
+        // Lifted, the feed's WOB is negative (the bit hangs above the rock); the static WOB of
+        // the step is then 0.
+        let w_feed = w_feed.max(0.0);
         let d_v = top_v - v_before;
         if d_v != 0.0 {
             for v in self.ax.v.iter_mut() {
@@ -55,12 +71,48 @@ impl<const N: usize> Twin<N> {
             w_static: w_feed,
             w_applied: (w_feed + harmonic).max(0.0),
         };
-        let tool_on = self.last_good.tool_on != 0 && self.model.tool.is_some();
+        // Pumps off turns the tool off: with a flow channel the tool runs only at or above its
+        // rated minimum flow (`tool.min_flow_l_min`); without one its own channel decides. Off
+        // bottom it is off too: its pulses are impacts against the rock (MODEL.md §5), which a
+        // free-hanging bit does not have (applied to it as external forces they would shake
+        // the string, and their mean's step at switch-off rings the lightly damped axial
+        // modes: 0.4 m/s at the bit, measured).
+        let tool_on = self.last_good.tool_on != 0
+            && self.model.tool.is_some()
+            && self.classifier.tool_flow_ok()
+            && !self.classifier.state().off_bottom();
         self.tool_on_since = match (tool_on, self.tool_on_since) {
             (true, None) => Some(self.time - dt),
             (true, s) => s,
             (false, _) => None,
         };
+    }
+}
+
+impl<const N: usize> Twin<N> {
+    /// The feed's target (as a feed WOB, N) and mode for this step (issue 14 item 2,
+    /// [`crate::feed`]). The measured bit depth is the block's: a rig derives it from the block
+    /// position, blind to the string's stretch. So off bottom or in slips, with both depths
+    /// known, the top follows the block: it stands `gap` above where it stood when last on
+    /// bottom (feed WOB W_b then; target W_b − gap/C, the lift mode). Picking up first
+    /// releases the stretch of W_b (the bit stays on bottom for the first W_b·C of block
+    /// travel, as on a rig), then the bit hangs free; lowering back, the bit tags bottom at the
+    /// block's speed and the WOB builds as the block returns to where it drilled. Back on
+    /// bottom the lift mode goes on (target min(W_b − gap/C, w0)) while the feed WOB is
+    /// negative (the bit above the rock), then the WOB set-point `w0` takes over through the
+    /// rate-bounded feed, from where the top stands. Without depths (the paper case) it is
+    /// always the set-point.
+    fn feed_target(&self, w0: f64) -> (f64, FeedParams) {
+        let gap = self.classifier.gap_m();
+        let c = self.feed_params.compliance_m_n;
+        let off_bottom = self.classifier.state().off_bottom();
+        if off_bottom && gap.is_finite() {
+            (self.lift_base_n - gap / c, self.lift_params)
+        } else if self.feed.wob_n() < 0.0 && gap.is_finite() {
+            ((self.lift_base_n - gap / c).min(w0), self.lift_params)
+        } else {
+            (w0, self.feed_params)
+        }
     }
 }
 

@@ -3,9 +3,11 @@
 //! outputs (surface torque, hook load, wellbore friction torque); its corrections act on this
 //! step: the friction scales are written into the model's bit law (μ_c, μ_s; MODEL.md §4) and
 //! walls (μ_w; §6, eq. 8), and the top-speed correction and the WOB offset shift the held
-//! set-points that the top drive and the bit see.
+//! set-points that the top drive and the bit see. In an operating state known not to be on
+//! bottom on the hook (`crate::operation`: off bottom, tripping, in slips) the innovations are
+//! not used (adaptation frozen); the measured hook load is taken less `rig.block_weight_kn`.
 
-use drilltwin_shared::wire::Health;
+use drilltwin_shared::wire::{Health, OperatingState};
 
 use super::Twin;
 use crate::loads::bit::BitLaw;
@@ -21,8 +23,19 @@ impl<const N: usize> Twin<N> {
         if !self.estimator.enabled() {
             return (omega, w0);
         }
-        let torque = (!health.has(Health::HELD_TORQUE)).then_some(good.surface_torque_nm);
-        let hook = (!health.has(Health::HELD_HOOK_LOAD)).then_some(good.hook_load_n);
+        // The twin's boundary is the drilling one (bit on bottom, string on the hook): in a
+        // state known to be another (off bottom, tripping, in slips) the measured torque and
+        // hook load say nothing about the bit law or the WOB, so the adaptation is frozen.
+        let drilling = matches!(
+            self.classifier.state(),
+            OperatingState::Unknown | OperatingState::Drilling | OperatingState::Sliding
+        );
+        let torque =
+            (drilling && !health.has(Health::HELD_TORQUE)).then_some(good.surface_torque_nm);
+        // The channel weighs the block too (`rig.block_weight_kn`); the twin's hook load is the
+        // string's.
+        let hook = (drilling && !health.has(Health::HELD_HOOK_LOAD))
+            .then_some(good.hook_load_n - self.rig.block_weight_n);
         let nominal = BitLaw {
             mu_c: self.mu_nominal.0,
             mu_s: self.mu_nominal.1,

@@ -4,15 +4,26 @@
 //! its `HELD_*` bit; a present but non-finite or out-of-range value does the same and also sets
 //! `INPUT_REJECTED`. Input time must be finite and non-decreasing, except that a time that stays
 //! behind the held one for [`TIME_REANCHOR_STEPS`] consecutive steps becomes the new time base.
+//!
+//! Channels that contradict each other (issue 14; thresholds in `[rig]`) are held too, each
+//! with its own bit, never a reset: a bit depth deeper than the hole depth
+//! ([`Health::BIT_BELOW_HOLE`]), a hook load below the block weight while rotating
+//! ([`Health::HOOK_BELOW_BLOCK`], with `HELD_HOOK_LOAD`), a negative flow beyond the meter's
+//! zero noise ([`Health::NEGATIVE_FLOW`]), a bit depth that jumps by more than a stand in one
+//! step ([`Health::DEPTH_JUMP`]; taken as the new depth if it persists). A rig-state channel
+//! (bit depth, hole depth, block position, flow) that had a value and is not taken sets
+//! [`Health::HELD_RIG`]. Then [`Twin::classify`] runs the operating-state classifier on the
+//! held channels.
 
 use drilltwin_shared::wire::{Channels, Health, SurfaceInput};
 
 use super::Twin;
+use crate::operation::RigChannels;
 
 /// Plausibility bounds of the rig-state channels (wire version 2, issue 14), SI. They are held
 /// like the others, and a present but implausible value is rejected (`INPUT_REJECTED`, last good
-/// value held); no kernel stage uses them yet (the block-driven top and the operating states
-/// will), so they have no `HELD_*` bit of their own yet.
+/// value held; `HELD_RIG` for bit depth, hole depth, block position and flow once they had a
+/// value). The operating-state classifier reads bit depth, hole depth and flow.
 ///
 /// Bit and hole depth, m: 0 … 20 000 (the longest string `validate` accepts; the deepest wells
 /// are ≈ 12.3 km).
@@ -32,12 +43,28 @@ pub const MAX_STANDPIPE_PRESSURE_PA: f64 = 1.0e8;
 /// test, tests/kernel_input_props.rs).
 pub const TIME_REANCHOR_STEPS: u32 = 64;
 
+/// A flow meter's zero noise, m³/s (50 L/min): a flow in between −this and 0 is taken as it is
+/// (the pumps are off); one below −this is held and flagged [`Health::NEGATIVE_FLOW`] (with
+/// `INPUT_REJECTED`: no flow is negative).
+pub const FLOW_ZERO_TOLERANCE_M3_S: f64 = 50.0 * drilltwin_shared::units::L_MIN;
+
+/// What became of a rig-state channel this step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Taken {
+    /// Valid and plausible: the new value.
+    Yes,
+    /// Not taken (missing, implausible or contradicting): held.
+    No,
+}
+
 impl<const N: usize> Twin<N> {
-    /// Validate the input field by field against the model's limits; update the held values.
+    /// Validate the input field by field against the model's limits and the channels against
+    /// each other; update the held values.
     pub(super) fn accept_input(&mut self, input: &SurfaceInput) -> Health {
         let mut h = 0u32;
         let valid = input.valid;
         let lim = self.model.limits;
+        let mut seen = self.seen;
         let mut take = |bit: u32, held: u32, value: f64, lo: f64, hi: f64, slot: &mut f64| {
             if !valid.has(bit) {
                 h |= held;
@@ -45,6 +72,7 @@ impl<const N: usize> Twin<N> {
                 h |= held | Health::INPUT_REJECTED;
             } else {
                 *slot = value;
+                seen |= bit;
             }
         };
         let mut g = self.last_good;
@@ -80,59 +108,132 @@ impl<const N: usize> Twin<N> {
             lim[3],
             &mut g.hook_load_n,
         );
-        // The rig-state channels: held like the others, no HELD bit of their own (see
-        // MAX_DEPTH_M); a rejected one still sets INPUT_REJECTED.
-        let mut rig = |bit: u32, value: f64, lo: f64, hi: f64, slot: &mut f64| {
-            if valid.has(bit) {
-                if value.is_finite() && value >= lo && value <= hi {
-                    *slot = value;
-                } else {
-                    h |= Health::INPUT_REJECTED;
-                }
+        // Contradiction: the hook always carries the block, and a string in slips cannot
+        // rotate, so a hook load well below the block weight while rotating is a fault.
+        let rig = self.rig;
+        if valid.has(Channels::HOOK_LOAD)
+            && h & Health::HELD_HOOK_LOAD == 0
+            && g.surface_speed_rad_s >= rig.rotating_rad_s
+            && g.hook_load_n < rig.block_weight_n - rig.hook_below_block_n
+        {
+            g.hook_load_n = self.last_good.hook_load_n;
+            h |= Health::HOOK_BELOW_BLOCK | Health::HELD_HOOK_LOAD;
+            seen = (seen & !Channels::HOOK_LOAD) | (self.seen & Channels::HOOK_LOAD);
+        }
+        // The rig-state channels: held like the others; HELD_RIG when one that had a value is
+        // not taken (missing, implausible, contradicting).
+        let plausible = |bit: u32, value: f64, lo: f64, hi: f64, h: &mut u32| -> Option<f64> {
+            if !valid.has(bit) {
+                None
+            } else if value.is_finite() && value >= lo && value <= hi {
+                Some(value)
+            } else {
+                *h |= Health::INPUT_REJECTED;
+                None
             }
         };
-        rig(
-            Channels::DEPTH,
-            input.bit_depth_m,
-            0.0,
-            MAX_DEPTH_M,
-            &mut g.bit_depth_m,
-        );
-        rig(
+        let held_rig = |taken: Taken, before: f64, h: &mut u32| {
+            if taken == Taken::No && before.is_finite() {
+                *h |= Health::HELD_RIG;
+            }
+        };
+        // Hole depth first: the bit depth is checked against it.
+        let before = g.hole_depth_m;
+        let taken = match plausible(
             Channels::HOLE_DEPTH,
             input.hole_depth_m,
             0.0,
             MAX_DEPTH_M,
-            &mut g.hole_depth_m,
-        );
-        rig(
+            &mut h,
+        ) {
+            Some(v) => {
+                g.hole_depth_m = v;
+                Taken::Yes
+            }
+            None => Taken::No,
+        };
+        held_rig(taken, before, &mut h);
+        let before = g.bit_depth_m;
+        let taken = match plausible(Channels::DEPTH, input.bit_depth_m, 0.0, MAX_DEPTH_M, &mut h) {
+            Some(v) if g.hole_depth_m.is_finite() && v > g.hole_depth_m + rig.bit_below_hole_m => {
+                h |= Health::BIT_BELOW_HOLE;
+                Taken::No
+            }
+            Some(v) if before.is_finite() && libm::fabs(v - before) > rig.max_depth_jump_m => {
+                self.depth_jump_steps = self.depth_jump_steps.saturating_add(1);
+                if self.depth_jump_steps > rig.depth_reanchor_steps {
+                    log::warn!("drilltwin: bit depth re-anchored at {v} m after a jump");
+                    self.depth_jump_steps = 0;
+                    g.bit_depth_m = v;
+                    Taken::Yes
+                } else {
+                    h |= Health::DEPTH_JUMP;
+                    Taken::No
+                }
+            }
+            Some(v) => {
+                self.depth_jump_steps = 0;
+                g.bit_depth_m = v;
+                Taken::Yes
+            }
+            None => Taken::No,
+        };
+        held_rig(taken, before, &mut h);
+        let before = g.block_position_m;
+        let taken = match plausible(
             Channels::BLOCK_POSITION,
             input.block_position_m,
             BLOCK_POSITION_RANGE_M.0,
             BLOCK_POSITION_RANGE_M.1,
-            &mut g.block_position_m,
-        );
-        rig(
-            Channels::FLOW,
-            input.flow_in_m3_s,
-            0.0,
-            MAX_FLOW_M3_S,
-            &mut g.flow_in_m3_s,
-        );
-        rig(
+            &mut h,
+        ) {
+            Some(v) => {
+                g.block_position_m = v;
+                Taken::Yes
+            }
+            None => Taken::No,
+        };
+        held_rig(taken, before, &mut h);
+        let before = g.flow_in_m3_s;
+        let flow = input.flow_in_m3_s;
+        let taken =
+            if valid.has(Channels::FLOW) && flow.is_finite() && flow < -FLOW_ZERO_TOLERANCE_M3_S {
+                h |= Health::NEGATIVE_FLOW | Health::INPUT_REJECTED;
+                Taken::No
+            } else {
+                match plausible(
+                    Channels::FLOW,
+                    flow,
+                    -FLOW_ZERO_TOLERANCE_M3_S,
+                    MAX_FLOW_M3_S,
+                    &mut h,
+                ) {
+                    Some(v) => {
+                        g.flow_in_m3_s = v;
+                        Taken::Yes
+                    }
+                    None => Taken::No,
+                }
+            };
+        held_rig(taken, before, &mut h);
+        if let Some(v) = plausible(
             Channels::SPEED_SETPOINT,
             input.speed_setpoint_rad_s,
             0.0,
             lim[0],
-            &mut g.speed_setpoint_rad_s,
-        );
-        rig(
+            &mut h,
+        ) {
+            g.speed_setpoint_rad_s = v;
+        }
+        if let Some(v) = plausible(
             Channels::STANDPIPE_PRESSURE,
             input.standpipe_pressure_pa,
             0.0,
             MAX_STANDPIPE_PRESSURE_PA,
-            &mut g.standpipe_pressure_pa,
-        );
+            &mut h,
+        ) {
+            g.standpipe_pressure_pa = v;
+        }
         if valid.has(Channels::TOOL) {
             if input.tool_on <= 1 {
                 g.tool_on = input.tool_on;
@@ -186,13 +287,31 @@ impl<const N: usize> Twin<N> {
         }
         g.valid = Channels(held);
         self.last_good = g;
+        self.seen = seen;
         Health(h)
+    }
+
+    /// The rig's operating state from the held channels (`crate::operation`); a measured
+    /// channel never accepted yet is absent (NaN), not its construction default.
+    pub(super) fn classify(&mut self) {
+        let g = &self.last_good;
+        let seen = |bit: u32, x: f64| if self.seen & bit != 0 { x } else { f64::NAN };
+        let c = RigChannels {
+            bit_depth_m: g.bit_depth_m,
+            hole_depth_m: g.hole_depth_m,
+            hook_load_n: seen(Channels::HOOK_LOAD, g.hook_load_n),
+            surface_speed_rad_s: seen(Channels::SPEED, g.surface_speed_rad_s),
+            surface_wob_n: seen(Channels::WOB, g.wob_setpoint_n),
+            flow_m3_s: g.flow_in_m3_s,
+        };
+        self.classifier.step(&self.rig, &c);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::twin::Twin;
     use crate::twin::test_support::paper;
 
     const HELD_ANY: u32 = Health::HELD_SPEED
@@ -334,32 +453,31 @@ mod tests {
             (2500.0, 2501.5, 12.25, 0.04, 12.0, 2.0e7)
         );
         assert!(g.valid.has(Channels::EVERY));
-        // Missing: held, no flag.
+        // Missing: held, HELD_RIG (they had values).
         let mut m = good(0.3);
         m.bit_depth_m = 1.0;
-        assert_eq!(t.accept_input(&m), Health(0));
+        assert_eq!(t.accept_input(&m), Health(Health::HELD_RIG));
         assert_eq!(t.last_good.bit_depth_m, 2500.0);
-        // Implausible: held, INPUT_REJECTED (and nothing else).
+        // Implausible: held, INPUT_REJECTED (and HELD_RIG for the four rig channels with a
+        // HELD bit; NEGATIVE_FLOW for a negative flow beyond the zero noise).
         type Spoil = fn(&mut SurfaceInput);
-        let cases: [Spoil; 8] = [
-            |i| i.bit_depth_m = -1.0,
-            |i| i.hole_depth_m = f64::NAN,
-            |i| i.hole_depth_m = MAX_DEPTH_M * 1.01,
-            |i| i.block_position_m = BLOCK_POSITION_RANGE_M.1 + 1.0,
-            |i| i.flow_in_m3_s = -0.01,
-            |i| i.flow_in_m3_s = MAX_FLOW_M3_S * 2.0,
-            |i| i.speed_setpoint_rad_s = f64::INFINITY,
-            |i| i.standpipe_pressure_pa = -1.0,
+        let r = Health::INPUT_REJECTED;
+        let rig = r | Health::HELD_RIG;
+        let cases: [(Spoil, u32); 8] = [
+            (|i| i.bit_depth_m = -1.0, rig),
+            (|i| i.hole_depth_m = f64::NAN, rig),
+            (|i| i.hole_depth_m = MAX_DEPTH_M * 1.01, rig),
+            (|i| i.block_position_m = BLOCK_POSITION_RANGE_M.1 + 1.0, rig),
+            (|i| i.flow_in_m3_s = -0.01, rig | Health::NEGATIVE_FLOW),
+            (|i| i.flow_in_m3_s = MAX_FLOW_M3_S * 2.0, rig),
+            (|i| i.speed_setpoint_rad_s = f64::INFINITY, r),
+            (|i| i.standpipe_pressure_pa = -1.0, r),
         ];
-        for (k, spoil) in cases.into_iter().enumerate() {
+        for (k, (spoil, want)) in cases.into_iter().enumerate() {
             let mut i = i;
             i.time_s = 0.4 + k as f64 * 1e-3;
             spoil(&mut i);
-            assert_eq!(
-                t.accept_input(&i),
-                Health(Health::INPUT_REJECTED),
-                "case {k}"
-            );
+            assert_eq!(t.accept_input(&i), Health(want), "case {k}");
             assert_eq!(
                 (t.last_good.bit_depth_m, t.last_good.hole_depth_m),
                 (2500.0, 2501.5),
@@ -368,6 +486,83 @@ mod tests {
             assert_eq!(t.last_good.flow_in_m3_s, 0.04, "case {k}");
             assert_eq!(t.last_good.standpipe_pressure_pa, 2.0e7, "case {k}");
         }
+    }
+
+    /// The contradictions (issue 14): each flagged with its own bit and the offending channel
+    /// held; a flow just below zero (meter noise) is taken; a persistent depth jump becomes the
+    /// new depth after `rig.depth_jump_reanchor_s`.
+    #[test]
+    fn contradicting_channels_are_held_with_their_bit() {
+        let mut t = paper(|c| c.rig.block_weight_kn = 350.0);
+        let mut i = good(0.1);
+        i.hook_load_n = 1.6e6;
+        i.bit_depth_m = 2500.0;
+        i.hole_depth_m = 2500.5;
+        i.flow_in_m3_s = 0.05;
+        i.valid =
+            Channels(Channels::MEASURED | Channels::DEPTH | Channels::HOLE_DEPTH | Channels::FLOW);
+        assert_eq!(t.accept_input(&i), Health(0));
+        let step = |t: &mut Twin<32>, i: &mut SurfaceInput| {
+            i.time_s += 1e-3;
+            t.accept_input(i).0
+        };
+        // Bit 1.2 m below the hole: held.
+        let mut b = i;
+        b.bit_depth_m = 2501.7;
+        assert_eq!(
+            step(&mut t, &mut b),
+            Health::BIT_BELOW_HOLE | Health::HELD_RIG
+        );
+        assert_eq!(t.last_good.bit_depth_m, 2500.0);
+        // 0.9 m below: within the tolerance, taken.
+        b.bit_depth_m = 2501.4;
+        assert_eq!(step(&mut t, &mut b), 0);
+        assert_eq!(t.last_good.bit_depth_m, 2501.4);
+        // Hook load below the block weight while rotating: held, and the estimator's channel
+        // marked held; not rotating, it is taken (a slips reading).
+        let mut k = b;
+        k.hook_load_n = 200e3;
+        assert_eq!(
+            step(&mut t, &mut k),
+            Health::HOOK_BELOW_BLOCK | Health::HELD_HOOK_LOAD
+        );
+        assert_eq!(t.last_good.hook_load_n, 1.6e6);
+        k.surface_speed_rad_s = 0.0;
+        assert_eq!(step(&mut t, &mut k), 0);
+        assert_eq!(t.last_good.hook_load_n, 200e3);
+        // Negative flow: within the meter's zero noise taken, beyond it held.
+        let mut f = k;
+        f.flow_in_m3_s = -0.5 * FLOW_ZERO_TOLERANCE_M3_S;
+        assert_eq!(step(&mut t, &mut f), 0);
+        f.flow_in_m3_s = -2.0 * FLOW_ZERO_TOLERANCE_M3_S;
+        assert_eq!(
+            step(&mut t, &mut f),
+            Health::NEGATIVE_FLOW | Health::INPUT_REJECTED | Health::HELD_RIG
+        );
+        assert_eq!(t.last_good.flow_in_m3_s, -0.5 * FLOW_ZERO_TOLERANCE_M3_S);
+        // A jump by more than a stand: held for depth_jump_reanchor_s, then taken.
+        let mut j = f;
+        j.flow_in_m3_s = 0.05;
+        j.hole_depth_m = 3000.0;
+        j.bit_depth_m = 2501.4 - 31.0;
+        let steps = t.rig.depth_reanchor_steps;
+        assert_eq!(steps, 1000, "1 s at 1 ms");
+        for n in 0..steps {
+            assert_eq!(
+                step(&mut t, &mut j),
+                Health::DEPTH_JUMP | Health::HELD_RIG,
+                "step {n}"
+            );
+            assert_eq!(t.last_good.bit_depth_m, 2501.4);
+        }
+        assert_eq!(step(&mut t, &mut j), 0);
+        assert_eq!(t.last_good.bit_depth_m, 2470.4);
+        // A one-step spike is held and the next good sample taken.
+        j.bit_depth_m = 2600.0;
+        assert_eq!(step(&mut t, &mut j), Health::DEPTH_JUMP | Health::HELD_RIG);
+        j.bit_depth_m = 2470.5;
+        assert_eq!(step(&mut t, &mut j), 0);
+        assert_eq!(t.last_good.bit_depth_m, 2470.5);
     }
 
     /// A time stamp behind the held one is held and flagged for TIME_REANCHOR_STEPS − 1 steps;

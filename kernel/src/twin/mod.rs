@@ -3,7 +3,10 @@
 //! rapier `physics_pipeline/` pattern: a step's stages as files under the type they extend):
 //!
 //! 1. **input** (`input.rs`) — validate the surface input field by field, hold the
-//!    last good value of a rejected or missing channel, re-anchor the input clock;
+//!    last good value of a rejected or missing channel, re-anchor the input clock; hold a
+//!    channel that contradicts another (bit below the hole, hook load below the block while
+//!    rotating, negative flow, a bit-depth jump); then the rig's operating state
+//!    (`crate::operation`) from the held channels;
 //! 2. **estimator** (`correct.rs`) — the online estimator's innovations (docs/estimation.md),
 //!    and its corrections applied: friction scales written into the model, the top-speed
 //!    correction and the WOB offset;
@@ -49,11 +52,12 @@ use crate::estimate::severity::Severity;
 use crate::feed::{Feed, FeedParams};
 use crate::model::Model;
 use crate::newmark::Newmark;
+use crate::operation::{Classifier, RigParams};
 use crate::solver::V4;
 
 pub use input::{
-    BLOCK_POSITION_RANGE_M, MAX_DEPTH_M, MAX_FLOW_M3_S, MAX_STANDPIPE_PRESSURE_PA,
-    TIME_REANCHOR_STEPS,
+    BLOCK_POSITION_RANGE_M, FLOW_ZERO_TOLERANCE_M3_S, MAX_DEPTH_M, MAX_FLOW_M3_S,
+    MAX_STANDPIPE_PRESSURE_PA, TIME_REANCHOR_STEPS,
 };
 pub use recover::DIVERGED_ABS;
 pub use state::{LateralState, NodeState, Probe, ScalarState};
@@ -88,6 +92,11 @@ pub struct Twin<const N: usize> {
     /// The axial top feed from the WOB set-point (`crate::feed`) and its parameters.
     feed: Feed,
     feed_params: FeedParams,
+    /// The feed's lift mode off bottom ([`FeedParams::lift`]) and the feed WOB when the twin
+    /// was last fed by the set-point (the top's place on bottom that the lift is measured
+    /// from), N.
+    lift_params: FeedParams,
+    lift_base_n: f64,
     steps: u64,
     time: f64,
     theta_top: f64,
@@ -97,6 +106,16 @@ pub struct Twin<const N: usize> {
     /// non-decreasing among themselves), and the latest such time: see [`TIME_REANCHOR_STEPS`].
     time_behind: u32,
     time_behind_last: f64,
+    /// The channels ([`drilltwin_shared::wire::Channels`] bits) accepted at least once: a
+    /// measured channel's held value before its first good one is the construction default,
+    /// not a measurement, and the operating-state classifier must not read it.
+    seen: u32,
+    /// Consecutive steps whose bit depth jumped by more than `rig.max_depth_jump_m` from the
+    /// held one (see [`drilltwin_shared::wire::Health::DEPTH_JUMP`]).
+    depth_jump_steps: u32,
+    /// `[rig]` in SI and the operating-state classifier (`crate::operation`).
+    rig: RigParams,
+    classifier: Classifier,
     tool_on_since: Option<f64>,
     severity: Severity,
     /// The online estimator (docs/estimation.md) and the configured μ_c, μ_s it scales.
@@ -143,6 +162,8 @@ impl<const N: usize> Twin<N> {
             rock_u: 0.0,
             feed: Feed::new(model.wob),
             feed_params: FeedParams::new(1.0, 1.0, 0.0, cfg.sim.dt_s),
+            lift_params: FeedParams::new(1.0, 1.0, 0.0, cfg.sim.dt_s),
+            lift_base_n: model.wob,
             steps: 0,
             time: 0.0,
             theta_top: 0.0,
@@ -150,6 +171,10 @@ impl<const N: usize> Twin<N> {
             last_good: zero_input,
             time_behind: 0,
             time_behind_last: 0.0,
+            seen: 0,
+            depth_jump_steps: 0,
+            rig: RigParams::new(cfg, cfg.sim.dt_s),
+            classifier: Classifier::new(cfg.sim.dt_s),
             tool_on_since: None,
             severity: Severity::new(cfg.sim.severity_window_s, cfg.sim.dt_s),
             estimator: Estimator::new(estimator::Params::new(
@@ -175,6 +200,7 @@ impl<const N: usize> Twin<N> {
             twin.top_to_rock_compliance(),
             cfg.sim.dt_s,
         );
+        twin.lift_params = FeedParams::lift(twin.top_to_rock_compliance(), cfg.sim.dt_s);
         let (omega, wob) = match cfg.sim.initial {
             Initial::Rest => (0.0, twin.model.wob),
             Initial::Steady => (twin.model.surface_speed, twin.model.wob),
@@ -196,6 +222,7 @@ impl<const N: usize> Twin<N> {
     /// rejected field by field (last good value held, flagged), and a non-finite state is reset.
     pub fn step(&mut self, input: &SurfaceInput) -> Estimate {
         let mut health = self.accept_input(input);
+        self.classify();
         let (omega, w0) = self.apply_estimator(health);
         self.apply_boundary(omega, w0);
         self.assemble(&mut health);
@@ -227,6 +254,21 @@ impl<const N: usize> Twin<N> {
     /// Number of steps taken.
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// The operating state and pumps flag of the last step (`crate::operation`).
+    pub fn operating_state(
+        &self,
+    ) -> (
+        drilltwin_shared::wire::OperatingState,
+        drilltwin_shared::wire::Pumps,
+    ) {
+        (self.classifier.state(), self.classifier.pumps())
+    }
+
+    /// Is the impact tool running (switched on, with enough flow when a flow channel is valid)?
+    pub fn tool_running(&self) -> bool {
+        self.tool_on_since.is_some()
     }
 
     /// The axial top feed: its WOB (N), the top position (m, + down from the initial static

@@ -4,7 +4,7 @@
 //! the estimator's fields), with the state check and recovery of `recover.rs` before it; and
 //! the node states and the paper's four probes.
 
-use drilltwin_shared::wire::{Estimate, Health};
+use drilltwin_shared::wire::{Estimate, Health, OperatingState};
 
 use super::recover::estimate_finite;
 use super::{NodeState, Probe, Twin};
@@ -97,7 +97,12 @@ impl<const N: usize> Twin<N> {
             bit_force_n: self.work.bit_force,
             bit_axial_velocity_m_s: self.ax.v[b] + self.feed.speed_m_s(),
             surface_torque_nm: surface_torque,
-            hook_load_n: hook,
+            // In slips the rotary table carries the string: the hook none of it.
+            hook_load_n: if self.classifier.state() == OperatingState::InSlips {
+                0.0
+            } else {
+                hook
+            },
             max_contact_force_n: fmax,
             max_contact_depth_m: fnode.map(|i| self.model.depth[i]).unwrap_or(0.0),
             severity: self.severity.value(),
@@ -105,6 +110,8 @@ impl<const N: usize> Twin<N> {
             health,
             sweeps,
             stuck: self.stuck as u8,
+            operating_state: self.classifier.state().code(),
+            pumps: self.classifier.pumps().code(),
             ..Estimate::default()
         };
         self.estimator.fill(&mut est);

@@ -9,17 +9,20 @@
 //! * this file — [`Config`] and its sections (the schema and its defaults), the blob bound and hash;
 //! * `paper.rs` — the paper's string (Table 1) and case: [`paper_sections`], [`Config::paper`];
 //! * `validate.rs` — [`Config::validate`] checks every field up front;
+//! * `rig.rs` — `[rig]`: the operating-state thresholds and channel-contradiction checks;
 //! * `error.rs` — [`ConfigError`] names the key (as the TOML path), the value and the allowed range,
 //!   so that a validated config can never produce a non-finite or unstable model;
 //! * `well.rs` — the well path and hole schema (`well.survey`, `[[well.hole]]`) and their checks.
 
 mod error;
 mod paper;
+mod rig;
 mod validate;
 mod well;
 
 pub use error::{ConfigError, Key};
 pub use paper::paper_sections;
+pub use rig::Rig;
 pub use well::{
     HoleKind, HoleList, HoleSection, MAX_DOGLEG_DEG_PER_30M, MAX_HOLE_SECTIONS, MAX_MD_M,
     MAX_STATIONS, MAX_SURVEY_FILE, Station, Survey, dogleg_rad, dogleg_severity_deg_per_30m,
@@ -63,6 +66,8 @@ pub struct Config {
     /// Online correction of the twin from measured surface torque and hook load
     /// (docs/estimation.md).
     pub estimator: EstimatorConfig,
+    /// Operating-state thresholds and channel-contradiction checks (`rig.rs`, issue 14).
+    pub rig: Rig,
 }
 
 /// Mud, hole and well path (`well.rs` has the survey and hole-section rules).
@@ -340,6 +345,11 @@ pub struct Tool {
     pub shape: PulseShape,
     /// Where the axial pulse acts.
     pub application: ToolApplication,
+    /// The tool's rated minimum flow, L/min: with a valid flow-in channel the tool runs only at
+    /// or above it (pumps off turns it off); without one the tool channel alone decides. 1500
+    /// L/min is a typical rated minimum of a fluid hammer for 12¼" hole; set it from the
+    /// tool's data sheet.
+    pub min_flow_l_min: f64,
 }
 
 impl Default for Tool {
@@ -355,6 +365,7 @@ impl Default for Tool {
             torsional_contact_s: 0.05,
             shape: PulseShape::Rect,
             application: ToolApplication::Node,
+            min_flow_l_min: 1500.0,
         }
     }
 }

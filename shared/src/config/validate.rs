@@ -3,7 +3,7 @@
 
 use super::*;
 
-fn check(key: Key, value: f64, min: f64, max: f64) -> Result<(), ConfigError> {
+pub(super) fn check(key: Key, value: f64, min: f64, max: f64) -> Result<(), ConfigError> {
     if !value.is_finite() {
         return Err(ConfigError::NonFinite {
             key,
@@ -180,6 +180,7 @@ impl Config {
         check(k("tool.axial_force_kn"), t.axial_force_kn, 0.0, 10000.0)?;
         check(k("tool.torque_knm"), t.torque_knm, 0.0, 1000.0)?;
         check(k("tool.frequency_hz"), t.frequency_hz, 0.01, 1000.0)?;
+        check(k("tool.min_flow_l_min"), t.min_flow_l_min, 0.0, 30000.0)?;
         if t.preset == ToolPreset::Custom {
             check(k("tool.axial_contact_s"), t.axial_contact_s, 0.0, 100.0)?;
             check(k("tool.fluid_transit_s"), t.fluid_transit_s, 0.0, 100.0)?;
@@ -392,6 +393,6 @@ impl Config {
             1.0e-3,
             3600.0,
         )?;
-        Ok(())
+        self.rig.validate()
     }
 }

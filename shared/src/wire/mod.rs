@@ -1,12 +1,13 @@
 //! Fixed-size, pointer-free payloads that cross a boundary. All are `#[repr(C)]` (or
 //! `#[repr(transparent)]` over a `u32`) and `Copy`, with explicit padding, so they can be sent
 //! zero-copy through shared memory (iceoryx2) and recorded byte-for-byte; each message type
-//! carries a versioned iceoryx2 `type_name` (`drilltwin.Estimate.v2`), bumped whenever its
+//! carries a versioned iceoryx2 `type_name` (`drilltwin.Estimate.v3`), bumped whenever its
 //! layout changes.
 //!
 //! * [`step`]: what the kernel consumes and produces each fixed step — [`SurfaceInput`],
 //!   [`Estimate`] (with its field list, [`Estimate::FIELD_NAMES`]), [`Health`],
 //!   [`EstimatorFlags`];
+//! * [`operation`]: the operating-state code table ([`OperatingState`], [`Pumps`]);
 //! * [`sample`]: what ingest produces — [`SurfaceSample`] and its validity bits [`Channels`];
 //! * [`link`]: the messages of the live link between the host and the kernel runner —
 //!   [`ConfigMsg`], [`EstimateMsg`], [`Heartbeat`] with [`role`] and [`peer_state`],
@@ -21,10 +22,12 @@ use iceoryx2_bb_derive_macros::ZeroCopySend;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 pub mod link;
+pub mod operation;
 pub mod sample;
 pub mod step;
 
 pub use link::*;
+pub use operation::*;
 pub use sample::*;
 pub use step::*;
 

@@ -113,16 +113,45 @@ impl Health {
     /// estimate is (nearly) the open-loop twin's. The reason is on the estimator flags
     /// ([`EstimatorFlags::OUT_OF_REACH`], [`EstimatorFlags::reach_reason`]). A state, not a fault.
     pub const ESTIMATOR_OPEN_LOOP: u32 = 1 << 12;
+    /// Contradicting channels: the bit depth is deeper than the hole depth by more than
+    /// `rig.bit_below_hole_tolerance_m`. The bit depth is held (last good value). Issue 14.
+    pub const BIT_BELOW_HOLE: u32 = 1 << 13;
+    /// Contradicting channels: the hook load is below the block weight (`rig.block_weight_kn`)
+    /// by more than `rig.hook_below_block_tolerance_kn` while the string rotates (the hook
+    /// always carries the block; in slips the string cannot rotate). The hook load is held (and
+    /// `HELD_HOOK_LOAD` set, so the estimator does not use it).
+    pub const HOOK_BELOW_BLOCK: u32 = 1 << 14;
+    /// Negative flow in beyond the flow meter's zero noise (`FLOW_ZERO_TOLERANCE_M3_S` in the
+    /// kernel): held, with `INPUT_REJECTED`.
+    pub const NEGATIVE_FLOW: u32 = 1 << 15;
+    /// The bit depth jumped by more than `rig.max_depth_jump_m` (a stand) within one step:
+    /// held. A new depth that persists for `rig.depth_jump_reanchor_s` is taken as the new base
+    /// (a re-zeroed depth tracker), as a persistent time jump is.
+    pub const DEPTH_JUMP: u32 = 1 << 16;
+    /// A rig-state channel (bit depth, hole depth, block position or flow in) that had a value
+    /// was not taken this step (missing, implausible or contradicting): its last good value is
+    /// held. One bit for the four: the `Health` bits are shared out (13–18 are the operating
+    /// states', 19–20 top drive / motor, 21–22 rig-data checks, 23 bit law).
+    pub const HELD_RIG: u32 = 1 << 17;
+    // Bit 18 is reserved for the block-driven top (a non-physical block-position jump).
+
+    /// The contradiction bits: channels that contradict each other (or a channel that
+    /// contradicts itself from one step to the next). Not in [`Self::INPUT_MASK`]: each value
+    /// alone is plausible.
+    pub const CONTRADICTION_MASK: u32 =
+        Self::BIT_BELOW_HOLE | Self::HOOK_BELOW_BLOCK | Self::NEGATIVE_FLOW | Self::DEPTH_JUMP;
 
     /// Every bit that reports on the input rather than on the physics: a rejected value, and
-    /// each held channel (time, speed, WOB, torque, hook load, tool).
+    /// each held channel (time, speed, WOB, torque, hook load, tool, the rig-state channels).
+    /// The contradictions ([`Self::CONTRADICTION_MASK`]) are reported apart.
     pub const INPUT_MASK: u32 = Self::INPUT_REJECTED
         | Self::HELD_TIME
         | Self::HELD_SPEED
         | Self::HELD_WOB
         | Self::HELD_TORQUE
         | Self::HELD_HOOK_LOAD
-        | Self::HELD_TOOL;
+        | Self::HELD_TOOL
+        | Self::HELD_RIG;
 
     /// Is `bit` set?
     pub const fn has(self, bit: u32) -> bool {
@@ -135,7 +164,7 @@ impl Health {
 #[cfg_attr(
     feature = "iceoryx2",
     derive(ZeroCopySend),
-    type_name("drilltwin.Estimate.v2")
+    type_name("drilltwin.Estimate.v3")
 )]
 #[repr(C)]
 pub struct Estimate {
@@ -195,14 +224,19 @@ pub struct Estimate {
     pub stuck: u8,
     /// Estimator state bits ([`EstimatorFlags`]).
     pub estimator: u8,
+    /// Operating state code ([`super::OperatingState`]; 0 = unknown).
+    pub operating_state: u8,
+    /// Pumps code ([`super::Pumps`]: 0 unknown, 1 off, 2 on).
+    pub pumps: u8,
     /// Explicit padding.
-    pub _pad: [u8; 6],
+    pub _pad: [u8; 4],
 }
 
 /// Number of `f64` fields of [`Estimate`].
 pub const ESTIMATE_F64_FIELDS: usize = 23;
-/// Number of integer fields of [`Estimate`]: `health`, `sweeps`, `stuck`, `estimator`.
-pub const ESTIMATE_INT_FIELDS: usize = 4;
+/// Number of integer fields of [`Estimate`]: `health`, `sweeps`, `stuck`, `estimator`,
+/// `operating_state`, `pumps`.
+pub const ESTIMATE_INT_FIELDS: usize = 6;
 /// Number of fields of [`Estimate`] (the padding is not a field).
 pub const ESTIMATE_FIELDS: usize = ESTIMATE_F64_FIELDS + ESTIMATE_INT_FIELDS;
 
@@ -240,6 +274,8 @@ impl Estimate {
         "sweeps",
         "stuck",
         "estimator",
+        "operating_state",
+        "pumps",
     ];
 
     /// Every `f64` field, in declaration order: the one list that finiteness checks (the
@@ -273,13 +309,15 @@ impl Estimate {
     }
 
     /// Every integer field, in declaration order: `health` (bits), `sweeps`, `stuck`,
-    /// `estimator` (bits).
+    /// `estimator` (bits), `operating_state`, `pumps` (codes).
     pub fn int_fields(&self) -> [u32; ESTIMATE_INT_FIELDS] {
         [
             self.health.0,
             self.sweeps,
             u32::from(self.stuck),
             u32::from(self.estimator),
+            u32::from(self.operating_state),
+            u32::from(self.pumps),
         ]
     }
 
@@ -301,10 +339,12 @@ impl Estimate {
     }
 }
 
-// The f64 fields plus health (4), sweeps (4), stuck, estimator and the padding (8): a new
-// field of any type breaks this and must be added to `f64_fields` if it is an f64.
-const _: () =
-    assert!(core::mem::size_of::<Estimate>() == ESTIMATE_F64_FIELDS * 8 + 4 + 4 + 1 + 1 + 6);
+// The f64 fields plus health (4), sweeps (4), stuck, estimator, operating_state, pumps and
+// the padding (8): a new field of any type breaks this and must be added to `f64_fields` if it
+// is an f64.
+const _: () = assert!(
+    core::mem::size_of::<Estimate>() == ESTIMATE_F64_FIELDS * 8 + 4 + 4 + 1 + 1 + 1 + 1 + 4
+);
 
 /// Bits of [`Estimate::estimator`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,0 +1,3 @@
+//! Shared helpers of the kernel integration tests.
+
+pub mod rig_script;
