@@ -71,6 +71,8 @@ pub struct Feed {
     w2: f64,
     position: f64,
     speed: f64,
+    /// The hole's advance the top follows, m ([`Feed::step_following`]; 0 otherwise).
+    follow: f64,
 }
 
 impl Feed {
@@ -82,6 +84,7 @@ impl Feed {
             w2: w_ref,
             position: 0.0,
             speed: 0.0,
+            follow: 0.0,
         }
     }
 
@@ -90,13 +93,37 @@ impl Feed {
     /// the top speed during the step (m/s).
     #[inline]
     pub fn step(&mut self, p: &FeedParams, w_set: f64) -> (f64, f64, f64) {
+        let position = self.smooth(p, w_set) * p.compliance_m_n;
+        self.moved_to(p, position)
+    }
+
+    /// [`Feed::step`] with the top also following the hole's advance `follow_m` (m, + down,
+    /// since the reference state): with a moving rock (the depth-of-cut bit law) the top feeds
+    /// at the rate the bit drills, so that a constant set-point holds the WOB. A non-finite
+    /// `follow_m` is ignored (the top holds its follow).
+    #[inline]
+    pub fn step_following(&mut self, p: &FeedParams, w_set: f64, follow_m: f64) -> (f64, f64, f64) {
+        if follow_m.is_finite() {
+            self.follow = follow_m;
+        }
+        let position = self.smooth(p, w_set) * p.compliance_m_n + self.follow;
+        self.moved_to(p, position)
+    }
+
+    /// The two stages; returns W₂ − W_ref.
+    #[inline]
+    fn smooth(&mut self, p: &FeedParams, w_set: f64) -> f64 {
         let d = p.alpha * (w_set - self.w1);
         if d.is_finite() {
             // max/min, not clamp: clamp asserts its bounds, and the kernel must not panic.
             self.w1 += d.max(-p.max_step_n).min(p.max_step_n);
         }
         self.w2 += p.alpha * (self.w1 - self.w2);
-        let position = (self.w2 - self.w_ref) * p.compliance_m_n;
+        self.w2 - self.w_ref
+    }
+
+    #[inline]
+    fn moved_to(&mut self, p: &FeedParams, position: f64) -> (f64, f64, f64) {
         self.speed = (position - self.position) / p.dt;
         self.position = position;
         (self.w2, self.position, self.speed)

@@ -15,11 +15,16 @@
 
 use core::f64::consts::PI;
 
-use drilltwin_shared::config::{BitAxial, Config, ConfigError, ContactLaw, MassModel, SectionKind};
-use drilltwin_shared::units::{G_CM3, G_STANDARD, GPA, kn_to_n, knm_to_nm, mm_to_m, rpm_to_rad_s};
+use drilltwin_shared::config::{
+    BitAxial, BitLawKind, Config, ConfigError, ContactLaw, MassModel, SectionKind,
+};
+use drilltwin_shared::units::{
+    G_CM3, G_STANDARD, GPA, MPA, kn_to_n, knm_to_nm, mm_to_m, rpm_to_rad_s,
+};
 
 use crate::loads::bit::{Axial, BitLaw};
 use crate::loads::contact::Wall;
+use crate::loads::cutting::DepthOfCut;
 use crate::loads::tool::Pulses;
 
 pub mod element;
@@ -73,6 +78,9 @@ pub struct Model<const N: usize> {
     pub bit: BitLaw,
     /// Axial bit model.
     pub bit_axial: Axial,
+    /// The depth-of-cut law (`bit_rock.law = "depth_of_cut"`): replaces the rock spring and the
+    /// paper's torque law at the bit; `None` for the paper's law.
+    pub cut: Option<DepthOfCut>,
     /// Use the dynamic bit force in the bit torque.
     pub dynamic_wob: bool,
     /// WOB harmonic amplitude W_a, N.
@@ -233,6 +241,19 @@ impl<const N: usize> Model<N> {
         };
 
         let b = &cfg.bit_rock;
+        let radius = mm_to_m(b.bit_diameter_mm) / 2.0;
+        let cut = (b.law == BitLawKind::DepthOfCut).then(|| {
+            let d = &b.depth_of_cut;
+            DepthOfCut {
+                blades: d.blades as f64,
+                radius,
+                epsilon: d.specific_energy_mpa * MPA,
+                zeta: d.zeta,
+                contact_max: radius * d.contact_strength_mn_m * MPA,
+                mu_gamma: d.contact_friction,
+                torque_scale: 1.0,
+            }
+        });
         Ok(Self {
             elem,
             depth,
@@ -242,7 +263,7 @@ impl<const N: usize> Model<N> {
                 mu_c: b.mu_c,
                 mu_s: b.mu_s,
                 gamma: b.gamma_s_rad,
-                radius: mm_to_m(b.bit_diameter_mm) / 2.0,
+                radius,
                 stick_band: b.stick_band_rad_s,
             },
             bit_axial: match b.axial_model {
@@ -252,6 +273,7 @@ impl<const N: usize> Model<N> {
                 },
                 BitAxial::Force => Axial::Force,
             },
+            cut,
             dynamic_wob: b.dynamic_wob_in_torque,
             wob_amplitude: kn_to_n(cfg.operation.wob_amplitude_kn),
             bit_factor: cfg.operation.bit_factor as f64,

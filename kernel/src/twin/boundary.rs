@@ -31,9 +31,14 @@ impl<const N: usize> Twin<N> {
         // the idealised experiment of MODEL.md §3.2 whose bit force *is* the set-point (the
         // free-vibration validations step it to 0), with the top fixed.
         let v_before = self.feed.speed_m_s();
-        let (w_feed, top_u, top_v) = match self.model.bit_axial {
-            Axial::RockSpring { .. } => self.feed.step(&self.feed_params, w0),
-            Axial::Force => (w0, 0.0, 0.0),
+        let (w_feed, top_u, top_v) = match (self.model.bit_axial, self.model.cut) {
+            // The depth-of-cut law's rock moves: the top also follows the hole (`cut.rs`).
+            (_, Some(_)) => {
+                let follow = self.hole_advance();
+                self.feed.step_following(&self.feed_params, w0, follow)
+            }
+            (Axial::RockSpring { .. }, None) => self.feed.step(&self.feed_params, w0),
+            (Axial::Force, None) => (w0, 0.0, 0.0),
         };
         let d_v = top_v - v_before;
         if d_v != 0.0 {
@@ -48,7 +53,10 @@ impl<const N: usize> Twin<N> {
         let harmonic = self.model.wob_amplitude * libm::sin(self.model.bit_factor * self.theta_top);
         self.loads = StepLoads {
             omega,
-            rock_u: self.rock_u - top_u,
+            rock_u: match self.model.cut {
+                Some(_) => self.cut_surface(top_u),
+                None => self.rock_u - top_u,
+            },
             rock_v: -top_v,
             top_v,
             harmonic,

@@ -1,7 +1,8 @@
 //! Stage 2 of [`Twin::step`]: the online estimator (docs/estimation.md, equations in the head of
 //! [`crate::estimate::estimator`]). Its innovations are taken against the previous step's
 //! outputs (surface torque, hook load, wellbore friction torque); its corrections act on this
-//! step: the friction scales are written into the model's bit law (μ_c, μ_s; MODEL.md §4) and
+//! step: the friction scales are written into the model's bit law (μ_c, μ_s; MODEL.md §4; with
+//! the depth-of-cut law its torque scale, both torque parts) and
 //! walls (μ_w; §6, eq. 8), and the top-speed correction and the WOB offset shift the held
 //! set-points that the top drive and the bit see.
 
@@ -9,6 +10,7 @@ use drilltwin_shared::wire::Health;
 
 use super::Twin;
 use crate::loads::bit::BitLaw;
+use crate::loads::cutting::DepthOfCut;
 
 impl<const N: usize> Twin<N> {
     /// Update the estimator with this step's accepted input (`health` says which channels were
@@ -34,7 +36,17 @@ impl<const N: usize> Twin<N> {
             self.estimate.surface_torque_nm,
             self.estimate.hook_load_n,
             self.buoyed_weight,
-            nominal.slip_torque(w0, omega),
+            match self.model.cut {
+                Some(law) => {
+                    DepthOfCut {
+                        torque_scale: 1.0,
+                        ..law
+                    }
+                    .at_weight(w0)
+                    .2
+                }
+                None => nominal.slip_torque(w0, omega),
+            },
             w0,
             // the twin's wellbore friction torque (resisting positive), previous step
             -self.work.contact.iter().map(|c| c.torque).sum::<f64>(),
@@ -42,6 +54,9 @@ impl<const N: usize> Twin<N> {
         let s = self.estimator.friction_scale();
         self.model.bit.mu_c = self.mu_nominal.0 * s;
         self.model.bit.mu_s = self.mu_nominal.1 * s;
+        if let Some(law) = self.model.cut.as_mut() {
+            law.torque_scale = s;
+        }
         // Only written when the scale moved (a loop over every node's wall otherwise costs
         // ≈ 8 Ir per node on every step: benches/README, gungraun).
         let mu_w = self.mu_wall_nominal * self.estimator.wall_friction_scale();

@@ -20,7 +20,9 @@
 //!    reset to the defined recovery state (the static state of `static_state.rs`); then
 //!    reactions, probes, stick state and severity.
 //!
-//! `state.rs` holds the state and work types the stages share.
+//! `state.rs` holds the state and work types the stages share; `cut.rs` the depth-of-cut bit
+//! law's bottom-hole profile and moving rock (issue 15 item 1), which stages 3, 5, 6 and the
+//! static state call into.
 //!
 //! Twist formulation: the torsional DOF stored is φ = θx − θ_top (MODEL.md §3.1), so nothing
 //! grows without bound; fluid drag, bit and contact friction use the absolute speed Ω + φ̇.
@@ -32,6 +34,7 @@
 mod assemble;
 mod boundary;
 mod correct;
+mod cut;
 mod input;
 mod output;
 mod recover;
@@ -47,6 +50,7 @@ use drilltwin_shared::wire::{Estimate, Health, SurfaceInput};
 use crate::estimate::estimator::{self, Estimator};
 use crate::estimate::severity::Severity;
 use crate::feed::{Feed, FeedParams};
+use crate::loads::cutting::Profile;
 use crate::model::Model;
 use crate::newmark::Newmark;
 use crate::solver::V4;
@@ -85,6 +89,10 @@ pub struct Twin<const N: usize> {
     bit_compliance: f64,
     /// The rock surface in the hole (absolute; the top's initial frame), m.
     rock_u: f64,
+    /// The bottom-hole profile of the depth-of-cut law (`cut.rs`; unused with the paper's law)
+    /// and the hole depth of the static state the top's follow counts from, m.
+    profile: Profile,
+    hole_ref: f64,
     /// The axial top feed from the WOB set-point (`crate::feed`) and its parameters.
     feed: Feed,
     feed_params: FeedParams,
@@ -141,6 +149,8 @@ impl<const N: usize> Twin<N> {
             bit_u_free: 0.0,
             bit_compliance: 0.0,
             rock_u: 0.0,
+            profile: Profile::new(model.cut.map_or(1.0, |c| c.blades)),
+            hole_ref: 0.0,
             feed: Feed::new(model.wob),
             feed_params: FeedParams::new(1.0, 1.0, 0.0, cfg.sim.dt_s),
             steps: 0,

@@ -2,7 +2,8 @@
 //! of `recover.rs`. Axial static equilibrium `K u = gravity − W0 e_bit` (buoyed weight per node,
 //! MODEL.md §1.3; the bit force W0 at the bit, §3.2) and, rotating, the steady wind-up
 //! `K φ = −C_fluid Ω − T_slip(W0, Ω) e_bit` (fluid drag on the rigid rotation, §1.5; the
-//! slipping bit, §4). The rock position u_r that gives a set-point W0 comes from the string's
+//! slipping bit, §4, or the depth-of-cut law's torque at W0 with its bottom-hole profile seated
+//! under the bit, `cut.rs`). The rock position u_r that gives a set-point W0 comes from the string's
 //! static compliance at the bit, calibrated once.
 
 use super::Twin;
@@ -48,9 +49,11 @@ impl<const N: usize> Twin<N> {
     /// Static axial compliance from the top to the rock, C_string + 1/k_r (m/N): the top feed
     /// per newton of WOB.
     pub(super) fn top_to_rock_compliance(&self) -> f64 {
-        let k_r = match self.model.bit_axial {
-            Axial::RockSpring { stiffness, .. } => stiffness,
-            Axial::Force => f64::INFINITY,
+        let k_r = match (self.model.bit_axial, self.model.cut) {
+            // The bit stands d_n/2 below the hole's mean depth in steady drilling (`cut.rs`).
+            (_, Some(law)) => 2.0 * law.cutting_stiffness(),
+            (Axial::RockSpring { stiffness, .. }, None) => stiffness,
+            (Axial::Force, None) => f64::INFINITY,
         };
         self.bit_compliance + 1.0 / k_r
     }
@@ -77,7 +80,7 @@ impl<const N: usize> Twin<N> {
             for (i, ri) in r.iter_mut().enumerate() {
                 *ri = -self.sys.to_c[i] * omega;
             }
-            r[N - 1] -= self.model.bit.slip_torque(w0, omega);
+            r[N - 1] -= self.static_bit_torque(w0, omega);
             thomas(
                 &self.sys.to_k.d,
                 &self.sys.to_k.o,
@@ -96,11 +99,22 @@ impl<const N: usize> Twin<N> {
         self.work.bit_force = w0;
         self.work.bit_stuck = self.stuck;
         self.work.bit_torque = if omega != 0.0 {
-            self.model.bit.slip_torque(w0, omega)
+            self.static_bit_torque(w0, omega)
         } else {
             0.0
         };
         self.work.contact = [ContactForce::default(); N];
+        if let Some(law) = self.model.cut {
+            self.seat_profile(&law, w0);
+        }
+    }
+
+    /// The slipping bit's torque at bit force `w0` and speed `omega` of the configured law.
+    fn static_bit_torque(&self, w0: f64, omega: f64) -> f64 {
+        match self.model.cut {
+            Some(law) => law.at_weight(w0).2,
+            None => self.model.bit.slip_torque(w0, omega),
+        }
     }
 }
 

@@ -82,6 +82,15 @@ pub enum ConfigError {
         /// 1/f, s.
         period_s: f64,
     },
+    /// A setting that does not combine with `bit_rock.law = "depth_of_cut"` (the law is the
+    /// axial boundary: `bit_rock.axial_model` must be `"rock_spring"`, and it makes its own axial
+    /// excitation: `operation.wob_amplitude_kn` must be 0).
+    NotWithDepthOfCut {
+        /// TOML key.
+        key: Key,
+        /// The value (0 for a non-numeric setting).
+        value: f64,
+    },
     /// μ_s < μ_c.
     StaticBelowDynamic {
         /// μ_s.
@@ -286,6 +295,19 @@ impl core::fmt::Display for ConfigError {
                 f,
                 "tool: axial_contact_s + fluid_transit_s + torsional_contact_s = {busy_s} s exceeds the period 1/frequency_hz = {period_s} s"
             ),
+            ConfigError::NotWithDepthOfCut { key, value } => {
+                if key.path == "bit_rock.axial_model" {
+                    write!(
+                        f,
+                        "{key} = \"force\" does not combine with bit_rock.law = \"depth_of_cut\" (the law is the axial boundary; use \"rock_spring\")"
+                    )
+                } else {
+                    write!(
+                        f,
+                        "{key} = {value} must be 0 with bit_rock.law = \"depth_of_cut\" (the law makes its own axial excitation)"
+                    )
+                }
+            }
             ConfigError::StaticBelowDynamic { mu_s, mu_c } => {
                 write!(
                     f,

@@ -266,6 +266,60 @@ pub struct BitRock {
     pub stick_band_rad_s: f64,
     /// Use the dynamic bit force in T_bit (true, MODEL.md §4) or the static W(t) (false).
     pub dynamic_wob_in_torque: bool,
+    /// Which bit–rock law acts at the bit: the paper's (default) or the depth-of-cut law.
+    pub law: BitLawKind,
+    /// The depth-of-cut law's parameters (`[bit_rock.depth_of_cut]`, used with
+    /// `law = "depth_of_cut"`).
+    pub depth_of_cut: DepthOfCut,
+}
+
+/// The bit–rock law (`bit_rock.law`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum BitLawKind {
+    /// The paper's velocity-weakening stick/slip law (MODEL.md §4) on the rock spring or the
+    /// applied WOB (§3.2): the default, and the paper case.
+    #[default]
+    Paper,
+    /// The Richard–Germay–Detournay depth-of-cut law (cutting ∝ depth of cut per revolution,
+    /// wear-flat friction, the depth of cut from the bit's motion over one blade passage): it
+    /// replaces the rock spring, and the rock (the hole bottom) moves as the bit cuts it.
+    DepthOfCut,
+}
+
+/// The depth-of-cut bit law's parameters (Richard, Germay & Detournay 2007). The defaults are a
+/// PDC-like set [A] (the same as `drilltwin_truth::Rgd::pdc_default`, chosen there): 5 blades,
+/// ε = 100 MPa (a medium-strength rock's intrinsic specific energy), ζ = 0.8, σℓ = 0.66 MN/m
+/// (66 MPa over 10 mm of worn flats: a·σ·ℓ = 110 kN of contact force on the paper's 333 mm bit),
+/// μγ = 0.5. On the paper's bit at 140 kN: 2.25 mm/rev, 16 m/h at 120 rpm, bit torque 7.7 kN·m
+/// (a real PDC: μ_b = 3T/(D·W) ≈ 0.3–0.6, 4–8 kN·m; PHYSICS-REVIEW §A2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DepthOfCut {
+    /// Number of blades n (the delay of one blade passage is 2π/(nΩ)).
+    pub blades: u32,
+    /// Intrinsic specific energy ε, MPa (cutting torque T_c = ½a²εd).
+    pub specific_energy_mpa: f64,
+    /// Ratio ζ of the normal to the tangential cutting force (W_c = aζεd).
+    pub zeta: f64,
+    /// Wear-flat contact strength σ·ℓ (contact stress × total wear-flat length), MN/m: the
+    /// largest contact force is a·σ·ℓ.
+    pub contact_strength_mn_m: f64,
+    /// Wear-flat friction μ·γ (friction coefficient × the bit's orientation constant): the
+    /// frictional torque is ½·μγ·a·W_f.
+    pub contact_friction: f64,
+}
+
+impl Default for DepthOfCut {
+    fn default() -> Self {
+        Self {
+            blades: 5,
+            specific_energy_mpa: 100.0,
+            zeta: 0.8,
+            contact_strength_mn_m: 0.66,
+            contact_friction: 0.5,
+        }
+    }
 }
 
 impl Default for BitRock {
@@ -280,6 +334,8 @@ impl Default for BitRock {
             rock_damping_n_s_m: 1.0e5,
             stick_band_rad_s: 1.0e-3,
             dynamic_wob_in_torque: true,
+            law: BitLawKind::Paper,
+            depth_of_cut: DepthOfCut::default(),
         }
     }
 }

@@ -175,6 +175,49 @@ impl Config {
             1.0e-9,
             1.0,
         )?;
+        if b.law == BitLawKind::DepthOfCut {
+            let d = &b.depth_of_cut;
+            check(
+                k("bit_rock.depth_of_cut.blades"),
+                d.blades as f64,
+                1.0,
+                16.0,
+            )?;
+            check(
+                k("bit_rock.depth_of_cut.specific_energy_mpa"),
+                d.specific_energy_mpa,
+                1.0,
+                2000.0,
+            )?;
+            check(k("bit_rock.depth_of_cut.zeta"), d.zeta, 0.1, 5.0)?;
+            check(
+                k("bit_rock.depth_of_cut.contact_strength_mn_m"),
+                d.contact_strength_mn_m,
+                0.0,
+                100.0,
+            )?;
+            check(
+                k("bit_rock.depth_of_cut.contact_friction"),
+                d.contact_friction,
+                0.0,
+                5.0,
+            )?;
+            // The law is the axial boundary itself (it replaces the rock spring and makes its
+            // own axial excitation): the applied-force bit and the WOB harmonic do not combine
+            // with it.
+            if b.axial_model != BitAxial::RockSpring {
+                return Err(ConfigError::NotWithDepthOfCut {
+                    key: k("bit_rock.axial_model"),
+                    value: 0.0,
+                });
+            }
+            if o.wob_amplitude_kn != 0.0 {
+                return Err(ConfigError::NotWithDepthOfCut {
+                    key: k("operation.wob_amplitude_kn"),
+                    value: o.wob_amplitude_kn,
+                });
+            }
+        }
 
         let t = &self.tool;
         check(k("tool.axial_force_kn"), t.axial_force_kn, 0.0, 10000.0)?;

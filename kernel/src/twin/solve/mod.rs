@@ -7,7 +7,8 @@
 //! left above the tolerance is flagged `NOT_CONVERGED` and its last iterate accepted (§8.4).
 //!
 //! The helpers below are what both solvers share: the node-local bit solves (rock spring /
-//! applied WOB, §3.2; stick/slip, §4, [`crate::loads::bit`]) on a row of the system, the
+//! applied WOB, §3.2; stick/slip, §4, [`crate::loads::bit`]; or the depth-of-cut law,
+//! [`crate::loads::cutting`], exact on both rows) on a row of the system, the
 //! Newmark-consistent velocities of a trial iterate, and the increment scales of ε. The linear
 //! algebra itself (chains, blocks, factorisations) is [`crate::solver`], which knows nothing of
 //! the twin.
@@ -20,6 +21,7 @@ use drilltwin_shared::wire::Health;
 
 use super::Twin;
 use crate::loads::bit::{self, History};
+use crate::loads::cutting;
 use crate::solver::V4;
 
 /// Relative floor of the convergence measure (MODEL.md §8.2: absolute floors ≈ 1e-12).
@@ -110,6 +112,10 @@ impl<const N: usize> Twin<N> {
     /// condensed onto the bit). Returns (u, bit force).
     pub(super) fn bit_axial_row(&self, khat: f64, rhs: f64) -> (f64, f64) {
         let b = N - 1;
+        if let Some(law) = &self.model.cut {
+            let r = self.cut_axial_row(law, khat, rhs);
+            return (r.u, r.force);
+        }
         let l = self.loads;
         bit::solve_axial(
             self.model.bit_axial,
@@ -145,6 +151,21 @@ impl<const N: usize> Twin<N> {
     /// the chain condensed onto the bit) for bit force `w`.
     pub(super) fn bit_torsion_row(&self, khat: f64, rhs: f64, w: f64) -> bit::TorsionResult {
         let b = N - 1;
+        if let Some(law) = &self.model.cut {
+            // The depth-of-cut law takes the depth of cut and wear-flat force of the axial
+            // solve of this iterate (`w` is that solve's bit force).
+            let (d_n, w_f) = self.cut_state(law);
+            return cutting::solve_torsion(
+                law,
+                &self.nm,
+                khat,
+                rhs,
+                self.to_hist(b),
+                self.loads.omega,
+                d_n,
+                w_f,
+            );
+        }
         bit::solve_torsion(
             &self.model.bit,
             &self.nm,
