@@ -42,10 +42,21 @@ fn ten_thousand_steps_allocate_nothing() {
     std::thread::Builder::new()
         .stack_size(256 << 20)
         .spawn(|| {
-            for solver in [Solver::Direct, Solver::NodeIteration] {
+            // Both solvers with the paper's bit law, and both with the depth-of-cut law (its
+            // bottom-hole profile is a fixed-size array inside the twin).
+            for (solver, depth_of_cut) in [
+                (Solver::Direct, false),
+                (Solver::NodeIteration, false),
+                (Solver::Direct, true),
+                (Solver::NodeIteration, true),
+            ] {
                 let mut cfg = Config::paper(true);
                 cfg.sim.elements = 64;
                 cfg.sim.solver = solver;
+                if depth_of_cut {
+                    cfg.bit_rock.law = drilltwin::shared::config::BitLawKind::DepthOfCut;
+                    cfg.operation.wob_amplitude_kn = 0.0;
+                }
                 let mut twin = Box::new(Twin::<64>::new(&cfg).unwrap());
                 // lateral DOFs live and in contact part of the time: the full code path
                 twin.perturb_lateral(20, [0.09, 0.0], [0.5, 0.0]);
@@ -61,7 +72,10 @@ fn ten_thousand_steps_allocate_nothing() {
                 let n = ALLOCS.load(Ordering::Relaxed) - before;
                 assert!(acc.is_finite());
                 assert!(acc > 0.0);
-                assert_eq!(n, 0, "{solver:?}: {n} allocations in 10^4 steps");
+                assert_eq!(
+                    n, 0,
+                    "{solver:?} (depth of cut {depth_of_cut}): {n} allocations in 10^4 steps"
+                );
             }
             // The counter does count: a Vec on this thread is seen.
             COUNTING.with(|c| c.set(true));

@@ -1,5 +1,5 @@
 //! Shared set-up of the step benchmarks: a twin of the paper case at a chosen size, solver and
-//! tool state, stepped through a warm-up so the timed steps start from a developed state
+//! tool state (and bit law), stepped through a warm-up so the timed steps start from a developed state
 //! (rotating, stick–slip and tool pulses under way) rather than from the initial static state.
 
 use drilltwin::host::twin_any::{AnyTwin, TWIN_STACK_BYTES};
@@ -24,6 +24,26 @@ impl Bench {
     /// converges, README: defaults). Built on a thread with a large stack (twins are
     /// constructed on the stack before they are boxed).
     pub fn warmed(elements: u32, solver: Solver, tool: bool, warmup_s: f64) -> Self {
+        Self::warmed_with(elements, solver, tool, warmup_s, |_| {})
+    }
+
+    /// [`Bench::warmed`] with the PDC-like depth-of-cut bit (examples/pdc.toml: the law's
+    /// default set, no WOB harmonic) instead of the paper's law.
+    #[allow(dead_code)] // used by `step_instructions` only
+    pub fn warmed_depth_of_cut(elements: u32, solver: Solver, tool: bool, warmup_s: f64) -> Self {
+        Self::warmed_with(elements, solver, tool, warmup_s, |cfg| {
+            cfg.bit_rock.law = drilltwin::shared::config::BitLawKind::DepthOfCut;
+            cfg.operation.wob_amplitude_kn = 0.0;
+        })
+    }
+
+    fn warmed_with(
+        elements: u32,
+        solver: Solver,
+        tool: bool,
+        warmup_s: f64,
+        edit: fn(&mut Config),
+    ) -> Self {
         std::thread::Builder::new()
             .stack_size(TWIN_STACK_BYTES)
             .spawn(move || {
@@ -34,6 +54,7 @@ impl Bench {
                     cfg.sim.dt_s = 1e-4;
                 }
                 cfg.tool.enabled = tool;
+                edit(&mut cfg);
                 let twin = AnyTwin::new(&cfg).expect("paper case is valid");
                 let dt = twin.dt();
                 let mut b = Bench {

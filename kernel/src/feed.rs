@@ -27,6 +27,10 @@
 //! boundary (Option A) is the idealised experiment whose bit force is the set-point itself
 //! (the free-vibration validations step it to 0); it takes no feed.
 //!
+//! With the depth-of-cut bit law the rock moves (the hole deepens as the bit cuts): the top
+//! then also follows the hole's advance ([`Feed::step_following`], `twin/cut.rs`), as a driller
+//! feeds at the rate the bit drills, so that a constant set-point holds the WOB.
+//!
 //! The feed is open loop on purpose (a feed-forward from the static compliance, like the
 //! estimator's WOB offset): a loop on the twin's own bit force would close over the nearly
 //! undamped axial modes. For a constant set-point W = W_ref every increment is exactly zero, so
@@ -199,6 +203,32 @@ mod tests {
         let left = 10e3 * (1.0 + 24.0) * libm::exp(-24.0);
         assert!((f.wob_n() - 150e3).abs() <= 1.01 * left, "{}", f.wob_n());
         assert!((f.position_m() - 10e3 * C).abs() <= 1.01 * left * C);
+    }
+
+    /// Following the hole: the top position is the set-point's stretch plus the follow; a
+    /// constant set-point adds nothing, the speed is the follow's rate, a non-finite follow is
+    /// ignored (the last one held).
+    #[test]
+    fn following_adds_the_hole_advance() {
+        let dt = 1e-3;
+        let p = params(dt);
+        let mut f = Feed::new(140e3);
+        let mut g = Feed::new(140e3);
+        for k in 1..=1000 {
+            let follow = 4.4e-3 * k as f64 * dt;
+            let (w, x, v) = f.step_following(&p, 150e3, follow);
+            let (w0, x0, v0) = g.step(&p, 150e3);
+            assert_eq!(w, w0);
+            assert!((x - (x0 + follow)).abs() < 1e-15);
+            assert!((v - (v0 + 4.4e-3)).abs() < 1e-9);
+        }
+        let x = f.position_m();
+        f.step_following(&p, 150e3, f64::NAN);
+        g.step(&p, 150e3);
+        assert!(
+            (f.position_m() - (g.position_m() + 4.4e-3)).abs() < 1e-15,
+            "{x}"
+        );
     }
 
     /// A one-sample (10 ms) 1000 kN spike moves W₁ by at most ṙ_max × 10 ms, and the feed's WOB

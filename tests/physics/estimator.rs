@@ -148,6 +148,7 @@ fn estimator_beats_open_loop_in_a_reduced_evaluation() {
         rates_hz: vec![100.0],
         threads: 2,
         dump: None,
+        family: false,
     };
     let r = evaluate(&Config::default(), &o).expect("evaluation runs");
     assert_eq!(r.len(), 2);

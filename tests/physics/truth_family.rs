@@ -188,3 +188,143 @@ fn truth_csv_is_read_by_the_host() {
         assert!((b.wob_n - (s.surface_wob_n + s.hook_load_n - b.hook_load_n)).abs() < 1e-3);
     }
 }
+
+/// The paper's case with the PDC-like depth-of-cut bit (examples/pdc.toml) in the twin, against
+/// the truth simulator with its own depth-of-cut law (`Rgd::pdc_default`, the same parameters)
+/// on the same configuration, conventional BHA, from rest to 120 rpm, 60 s. The two laws are
+/// separate implementations of Richard–Germay–Detournay (the twin's: set-valued on the FE bit
+/// rows, a 256-bin angle-indexed profile; the truth's: set-valued on the characteristics, a
+/// 4096-bin profile), and the axial tops differ: the twin's top follows its hole (a driller
+/// feeding at the bit's ROP), the truth's block moves at the law's steady ROP at 140 kN and
+/// 120 rpm (a constant feed; during stick it keeps going, so the truth's WOB rises while the
+/// twin's holds). Printed as the table of docs/bit-law.md; the bands asserted are the issue's
+/// must-show, not fitted to the run:
+/// * the twin's mean bit torque over 30–60 s within 4–8 kN·m (realistic PDC magnitude);
+/// * the truth's within the same band (both laws at the same parameters);
+/// * mean bit speed over the last three periods within 2 % of the surface speed in both (no
+///   drift of the bit's angle).
+#[test]
+fn pdc_law_limit_cycle_against_the_truth() {
+    use drilltwin::shared::config::BitLawKind;
+    use drilltwin_truth::{AxialTop, BitLaw, Rgd};
+    let mut cfg = paper_conventional();
+    cfg.bit_rock.law = BitLawKind::DepthOfCut;
+    cfg.operation.wob_amplitude_kn = 0.0;
+    let radius = cfg.bit_rock.bit_diameter_mm * 1e-3 / 2.0;
+    let rgd = Rgd::pdc_default(radius);
+    let omega = cfg.operation.surface_rpm * std::f64::consts::PI / 30.0;
+    // The law's steady ROP at W0: W = n·a·ζ·ε·d_n + a·σ·ℓ, ROP = n·d_n·Ω/2π.
+    let d_n = (cfg.operation.wob_kn * 1e3 - rgd.contact_force_max()) / rgd.cutting_stiffness();
+    let rop = f64::from(rgd.blades) * d_n * omega / (2.0 * std::f64::consts::PI);
+
+    let twin_run = std::thread::Builder::new()
+        .stack_size(TWIN_STACK_BYTES)
+        .spawn({
+            let cfg = cfg.clone();
+            move || run_bha(&cfg, Bha::Conventional, &indicatif::ProgressBar::hidden()).unwrap()
+        })
+        .unwrap()
+        .join()
+        .unwrap();
+    let twin = twin_run.summary.clone();
+
+    let mut o = Options::from_config(&cfg);
+    o.bit_law = BitLaw::Rgd(rgd);
+    o.axial_top = AxialTop::Block;
+    let mut sim = Simulator::new(&cfg, &o).unwrap();
+    sim.set_block_velocity(rop);
+    let mut rows = Vec::new();
+    let mut hole = (f64::NAN, f64::NAN);
+    sim.run(cfg.sim.duration_s, 100.0, |s| {
+        if (s.t_s - 30.0).abs() < 0.005 {
+            hole.0 = s.hole_depth_m;
+        }
+        hole.1 = s.hole_depth_m;
+        rows.push(row(s));
+    })
+    .unwrap();
+    let truth = summarize(&rows, 0.0);
+
+    let late = |rows: &[Row], f: fn(&Row) -> f64| {
+        let v: Vec<f64> = rows.iter().filter(|r| r.t_s >= 30.0).map(f).collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    // The mean bit speed over the last three whole periods of the oscillation (a window of a
+    // fractional number of periods biases it by up to a few rpm).
+    let periods = |rows: &[Row], s: &BhaSummary| {
+        let from = rows.last().map_or(0.0, |r| r.t_s) - 3.0 * s.stick_slip_period_s.unwrap_or(10.0);
+        let v: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.t_s >= from)
+            .map(|r| r.bit_rpm)
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let twin_torque = late(&twin_run.rows, |r| r.bit_torque_knm);
+    let truth_torque = late(&rows, |r| r.bit_torque_knm);
+    let twin_wob = late(&twin_run.rows, |r| r.bit_force_kn);
+    let truth_wob = late(&rows, |r| r.bit_force_kn);
+    let twin_rpm = periods(&twin_run.rows, &twin);
+    let truth_rpm = periods(&rows, &truth);
+    let p = |s: &BhaSummary| s.stick_slip_period_s.unwrap_or(f64::NAN);
+    let f = |s: &BhaSummary| s.first_stick_time_s.unwrap_or(f64::NAN);
+    println!(
+        "| paper case, conventional, PDC depth-of-cut bit, 60 s | twin (FE, 128 el.) | truth (MOC) |"
+    );
+    println!("|---|---|---|");
+    println!(
+        "| stick–slip period, s | {:.2} | {:.2} |",
+        p(&twin),
+        p(&truth)
+    );
+    println!("| first stick, s | {:.2} | {:.2} |", f(&twin), f(&truth));
+    println!(
+        "| bit rpm min – max | {:.1} – {:.1} | {:.1} – {:.1} |",
+        twin.bit_rpm_min, twin.bit_rpm_max, truth.bit_rpm_min, truth.bit_rpm_max
+    );
+    println!("| bit rpm mean, last 3 periods | {twin_rpm:.1} | {truth_rpm:.1} |");
+    println!(
+        "| stick fraction | {:.3} | {:.3} |",
+        twin.stick_time_fraction, truth.stick_time_fraction
+    );
+    println!(
+        "| bit torque mean 30–60 s, min – max, kN·m | {twin_torque:.2}; {:.2} – {:.2} | {truth_torque:.2}; {:.2} – {:.2} |",
+        twin.bit_torque_min_knm,
+        twin.bit_torque_max_knm,
+        truth.bit_torque_min_knm,
+        truth.bit_torque_max_knm
+    );
+    println!(
+        "| WOB at the bit mean 30–60 s, min – max, kN | {twin_wob:.1}; {:.1} – {:.1} | {truth_wob:.1}; {:.1} – {:.1} |",
+        twin.wob_min_kn, twin.wob_max_kn, truth.wob_min_kn, truth.wob_max_kn
+    );
+    println!(
+        "| surface torque min – max, kN·m | {:.2} – {:.2} | {:.2} – {:.2} |",
+        twin.surface_torque_min_knm,
+        twin.surface_torque_max_knm,
+        truth.surface_torque_min_knm,
+        truth.surface_torque_max_knm
+    );
+    println!(
+        "| truth ROP 30–60 s, m/h (block at {:.1}) | — | {:.1} |",
+        rop * 3600.0,
+        (hole.1 - hole.0) / 30.0 * 3600.0
+    );
+    assert!(
+        (4.0..=8.0).contains(&twin_torque),
+        "twin bit torque {twin_torque}"
+    );
+    assert!(
+        (4.0..=8.0).contains(&truth_torque),
+        "truth bit torque {truth_torque}"
+    );
+    let surface = cfg.operation.surface_rpm;
+    assert!(
+        (twin_rpm - surface).abs() <= 0.02 * surface,
+        "twin mean rpm {twin_rpm}"
+    );
+    assert!(
+        (truth_rpm - surface).abs() <= 0.02 * surface,
+        "truth mean rpm {truth_rpm}"
+    );
+}

@@ -46,6 +46,11 @@ pub struct Args {
     /// Write each case's time series (truth, estimator, open loop) as CSV into this folder.
     #[arg(long)]
     dump: Option<PathBuf>,
+    /// Against truth of another model family instead of the truth twins: the drilltwin-truth
+    /// simulator with the paper's or the depth-of-cut bit law against twins with either law,
+    /// and one case out of reach (docs/estimation.md, "Across model families").
+    #[arg(long)]
+    family: bool,
 }
 
 /// Run it.
@@ -62,6 +67,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         rates_hz: a.rates,
         threads: a.threads,
         dump: a.dump,
+        family: a.family,
     };
     let t0 = std::time::Instant::now();
     let r = evaluate(&cfg, &o)?;

@@ -16,6 +16,12 @@
 //! * bit-torque RMS error (kN·m) and WOB-at-bit RMS error (kN);
 //! * the fraction of the estimates flagged out of reach (kernel `estimate::reach`).
 //!
+//! With `--family` the truth is instead of another model family (issue 15 item 6): the
+//! `drilltwin-truth` simulator (distributed axial–torsional wave equations solved by
+//! characteristics, its own bit laws), with the paper's or the PDC-like depth-of-cut bit law,
+//! against estimating twins with either law — each combination — written as a rig CSV with
+//! noise on every channel and read back by the CSV reader ([`Mismatch::Family`]).
+//!
 //! One mismatch case is built to be out of the twin's reach (issue 15 item 5): the measured
 //! surface torque [`OUT_OF_REACH_TORQUE_NM`] above the truth's, as an unmodelled along-string
 //! friction or a mis-scaled sensor would make it. It is left out of the overall rows (they stay
@@ -25,13 +31,14 @@ use std::sync::Mutex;
 
 use anyhow::Context;
 use drilltwin_kernel::estimate::severity::Severity;
-use drilltwin_shared::config::{MassModel, SectionKind};
-use drilltwin_shared::units::{n_to_kn, nm_to_knm};
+use drilltwin_shared::config::{BitLawKind, MassModel, SectionKind};
+use drilltwin_shared::units::{kn_to_n, n_to_kn, nm_to_knm, rpm_to_rad_s};
 use drilltwin_shared::wire::EstimatorFlags;
 use drilltwin_shared::{Config, Estimate, SurfaceInput, SurfaceSample};
 use serde::Serialize;
 
 use crate::config_file::{Bha, bha_variant};
+use crate::ingest::csv::{CsvOptions, CsvSurfaceReader};
 use crate::resample::{DEFAULT_MAX_GAP_S, Resampler};
 use crate::source::synth::{Hidden, SynthOptions, SynthStream, Truth};
 use crate::twin_any::{AnyTwin, TWIN_STACK_BYTES};
@@ -43,6 +50,25 @@ pub const TRUTH_HZ: f64 = 100.0;
 /// The out-of-reach case's offset on the measured surface torque, N·m (issue 15: "a surface
 /// torque 15 kN·m above anything the twin can produce").
 pub const OUT_OF_REACH_TORQUE_NM: f64 = 15e3;
+
+/// A bit–rock law (the cases against truth of another model family).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Law {
+    /// The paper's velocity-weakening law (MODEL.md §4).
+    Paper,
+    /// The PDC-like depth-of-cut law (Richard–Germay–Detournay; the twin's
+    /// `bit_rock.law = "depth_of_cut"` with its default set, the truth's `Rgd::pdc_default`).
+    DepthOfCut,
+}
+
+impl Law {
+    fn label(self) -> &'static str {
+        match self {
+            Law::Paper => "paper law",
+            Law::DepthOfCut => "depth-of-cut law",
+        }
+    }
+}
 
 /// A model mismatch of the truth the estimating twin does not share.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -59,6 +85,32 @@ pub enum Mismatch {
     /// The measured surface torque [`OUT_OF_REACH_TORQUE_NM`] above the truth's (both twins
     /// see it): out of the twin's reach.
     TorqueAboveModel,
+    /// Truth of another model family: the `drilltwin-truth` simulator (distributed wave
+    /// equations by characteristics, soft-string friction) with bit law `truth`, the estimating
+    /// twins with bit law `twin`; with `torque_above` the measured surface torque also
+    /// [`OUT_OF_REACH_TORQUE_NM`] above the truth's.
+    Family {
+        /// The truth's bit law.
+        truth: Law,
+        /// The estimating twins' bit law.
+        twin: Law,
+        /// The out-of-reach offset on the measured torque.
+        torque_above: bool,
+    },
+}
+
+impl Mismatch {
+    /// Built to be out of the twin's reach (left out of the overall rows).
+    pub fn out_of_reach(self) -> bool {
+        matches!(
+            self,
+            Mismatch::TorqueAboveModel
+                | Mismatch::Family {
+                    torque_above: true,
+                    ..
+                }
+        )
+    }
 }
 
 /// One evaluation case.
@@ -99,6 +151,10 @@ pub struct EvalOptions {
     pub threads: usize,
     /// Write each case's time series (truth, estimator, open loop) as CSV into this folder.
     pub dump: Option<std::path::PathBuf>,
+    /// Instead of the truth twins: the cases against truth of another model family
+    /// ([`Mismatch::Family`]: each bit law in the truth against each in the twin, and one out of
+    /// reach).
+    pub family: bool,
 }
 
 impl Default for EvalOptions {
@@ -114,6 +170,7 @@ impl Default for EvalOptions {
             rates_hz: vec![100.0, 1.0],
             threads: 2,
             dump: None,
+            family: false,
         }
     }
 }
@@ -154,6 +211,32 @@ pub struct CaseResult {
 
 /// The cases of `o`, in order.
 pub fn cases(o: &EvalOptions) -> Vec<Case> {
+    if o.family {
+        return [
+            (Law::Paper, Law::Paper, false),
+            (Law::DepthOfCut, Law::Paper, false),
+            (Law::Paper, Law::DepthOfCut, false),
+            (Law::DepthOfCut, Law::DepthOfCut, false),
+            (Law::DepthOfCut, Law::DepthOfCut, true),
+        ]
+        .into_iter()
+        .enumerate()
+        .map(|(j, (truth, twin, torque_above))| {
+            let seed = o.seed + 200 + j as u64;
+            Case {
+                index: j,
+                seed,
+                tool: false,
+                hidden: Hidden::draw(seed),
+                mismatch: Mismatch::Family {
+                    truth,
+                    twin,
+                    torque_above,
+                },
+            }
+        })
+        .collect();
+    }
     let mut v: Vec<Case> = (0..o.cases)
         .map(|i| {
             let seed = o.seed + i as u64;
@@ -200,6 +283,14 @@ fn nominal_config(base: &Config, o: &EvalOptions, c: &Case) -> anyhow::Result<Co
     let mut cfg = bha_variant(base, bha, "evaluate").map_err(|e| anyhow::anyhow!("{e}"))?;
     cfg.sim.elements = o.elements;
     cfg.sim.dt_s = o.dt_s;
+    if let Mismatch::Family {
+        twin: Law::DepthOfCut,
+        ..
+    } = c.mismatch
+    {
+        cfg.bit_rock.law = BitLawKind::DepthOfCut;
+        cfg.operation.wob_amplitude_kn = 0.0;
+    }
     if c.mismatch == Mismatch::ContactStiffness {
         for s in cfg.string.sections.iter_mut() {
             if s.kind.is_bha() && s.kind != SectionKind::Bit && s.kind != SectionKind::Hwdp {
@@ -218,9 +309,77 @@ fn truth_base(nominal: &Config, c: &Case) -> Config {
         Mismatch::Elements(n) => t.sim.elements = n,
         Mismatch::Lumped => t.sim.mass = MassModel::Lumped,
         Mismatch::ContactStiffness => t.contact.hertz_stiffness_n_m1_5 *= 10.0,
-        Mismatch::TorqueAboveModel => {}
+        Mismatch::TorqueAboveModel | Mismatch::Family { .. } => {}
     }
     t
+}
+
+/// The truth of another model family for case `c` ([`Mismatch::Family`]): the `drilltwin-truth`
+/// simulator on `base`'s conventional BHA with the case's hidden friction and damping, its true
+/// WOB offset, and its bit law — the paper's with the hook fixed on the rock spring, or the
+/// PDC-like depth-of-cut law with the block fed at that law's steady ROP at the true WOB and the
+/// surface speed (the hole then deepens at about that rate and the WOB holds) — sampled at
+/// [`TRUTH_HZ`], written as a rig CSV with sensor noise on every channel (speed 0.5 rpm, torque
+/// 1 %, hook load 2 kN and with it the surface WOB; `drilltwin-truth`'s writer) and read back
+/// by the host's CSV reader, as a rig file would be.
+fn family_truth(
+    base: &Config,
+    o: &EvalOptions,
+    c: &Case,
+    law: Law,
+) -> anyhow::Result<(Vec<SurfaceSample>, Vec<Truth>)> {
+    use drilltwin_truth::{AxialTop, BitLaw, CsvWriter, Rgd, SensorNoise, Simulator, WobColumn};
+    let mut cfg = c.hidden.apply(
+        &bha_variant(base, Bha::Conventional, "evaluate").map_err(|e| anyhow::anyhow!("{e}"))?,
+    );
+    cfg.operation.wob_kn *= 1.0 + c.hidden.wob_offset_rel;
+    let mut opts = drilltwin_truth::Options::from_config(&cfg);
+    let mut block = None;
+    if law == Law::DepthOfCut {
+        cfg.operation.wob_amplitude_kn = 0.0;
+        let rgd = Rgd::pdc_default(cfg.bit_rock.bit_diameter_mm * 1e-3 / 2.0);
+        let d_n = (kn_to_n(cfg.operation.wob_kn) - rgd.contact_force_max()).max(0.0)
+            / rgd.cutting_stiffness();
+        block = Some(
+            f64::from(rgd.blades) * d_n * rpm_to_rad_s(cfg.operation.surface_rpm)
+                / (2.0 * std::f64::consts::PI),
+        );
+        opts.bit_law = BitLaw::Rgd(rgd);
+        opts.axial_top = AxialTop::Block;
+    }
+    let mut sim = Simulator::new(&cfg, &opts).map_err(|e| anyhow::anyhow!("truth: {e}"))?;
+    if let Some(v) = block {
+        sim.set_block_velocity(v);
+    }
+    let mut w = CsvWriter::new(
+        Vec::new(),
+        WobColumn::Surface,
+        Some(SensorNoise::synth_like(c.seed)),
+    )?;
+    let mut truth = Vec::new();
+    let mut werr = None;
+    sim.run(o.duration_s, TRUTH_HZ, |s| {
+        if let Err(e) = w.write(s) {
+            werr.get_or_insert(e);
+        }
+        truth.push(Truth {
+            t_s: s.t_s,
+            bit_speed_rad_s: s.bit_speed_rad_s,
+            bit_torque_nm: s.bit_torque_nm,
+            wob_at_bit_n: s.wob_at_bit_n,
+            stuck: u8::from(s.stuck),
+        });
+    })
+    .map_err(|e| anyhow::anyhow!("truth: {e}"))?;
+    if let Some(e) = werr {
+        return Err(e.into());
+    }
+    let text = w.finish()?;
+    let samples = CsvSurfaceReader::new(text.as_slice(), CsvOptions::default())
+        .map_err(|e| anyhow::anyhow!("truth CSV: {e}"))?
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| anyhow::anyhow!("truth CSV: {e}"))?;
+    Ok((samples, truth))
 }
 
 /// Run `cfg`'s twin on `samples` and return its estimate on the truth grid (one per truth
@@ -369,9 +528,11 @@ pub fn run_case(base: &Config, o: &EvalOptions, c: &Case) -> anyhow::Result<Vec<
         perturb: 0.0,
         hidden: Some(c.hidden),
     };
-    let (mut samples, truth): (Vec<SurfaceSample>, Vec<Truth>) =
-        SynthStream::new(&tb, &so)?.unzip();
-    if c.mismatch == Mismatch::TorqueAboveModel {
+    let (mut samples, truth): (Vec<SurfaceSample>, Vec<Truth>) = match c.mismatch {
+        Mismatch::Family { truth, .. } => family_truth(base, o, c, truth)?,
+        _ => SynthStream::new(&tb, &so)?.unzip(),
+    };
+    if c.mismatch.out_of_reach() {
         for s in &mut samples {
             s.surface_torque_nm += OUT_OF_REACH_TORQUE_NM;
         }
@@ -497,6 +658,23 @@ fn case_label(c: &Case) -> String {
             ", torque {:+.0} kN·m beyond the model",
             nm_to_knm(OUT_OF_REACH_TORQUE_NM)
         ),
+        Mismatch::Family {
+            truth,
+            twin,
+            torque_above,
+        } => format!(
+            ", truth MOC {} / twin {}{}",
+            truth.label(),
+            twin.label(),
+            if torque_above {
+                format!(
+                    ", torque {:+.0} kN·m beyond the model",
+                    nm_to_knm(OUT_OF_REACH_TORQUE_NM)
+                )
+            } else {
+                String::new()
+            }
+        ),
     };
     format!(
         "{} s{}{} μc {:.3} μs {:.3} γ×{:.2} c×{:.2} W{:+.1}%",
@@ -559,7 +737,7 @@ pub fn table(results: &[CaseResult]) -> String {
             }),
         ];
         // The out-of-reach case is not averaged in (module head).
-        let in_reach = |r: &&CaseResult| r.case.mismatch != Mismatch::TorqueAboveModel;
+        let in_reach = |r: &&CaseResult| !r.case.mismatch.out_of_reach();
         for (name, f) in groups {
             let g: Vec<&CaseResult> = rs
                 .iter()
