@@ -34,6 +34,10 @@
 //! tags bottom on the way back at the block's speed. The twin decides the mode
 //! (`twin/boundary.rs`).
 //!
+//! With the depth-of-cut bit law the rock moves (the hole deepens as the bit cuts): the top
+//! then also follows the hole's advance ([`Feed::step_following`], `twin/cut.rs`), as a driller
+//! feeds at the rate the bit drills, so that a constant set-point holds the WOB.
+//!
 //! The feed is open loop on purpose (a feed-forward from the static compliance, like the
 //! estimator's WOB offset): a loop on the twin's own bit force would close over the nearly
 //! undamped axial modes. For a constant set-point W = W_ref every increment is exactly zero, so
@@ -99,6 +103,8 @@ pub struct Feed {
     w2: f64,
     position: f64,
     speed: f64,
+    /// The hole's advance the top follows, m ([`Feed::step_following`]; 0 otherwise).
+    follow: f64,
 }
 
 impl Feed {
@@ -110,6 +116,7 @@ impl Feed {
             w2: w_ref,
             position: 0.0,
             speed: 0.0,
+            follow: 0.0,
         }
     }
 
@@ -118,13 +125,37 @@ impl Feed {
     /// the top speed during the step (m/s).
     #[inline]
     pub fn step(&mut self, p: &FeedParams, w_set: f64) -> (f64, f64, f64) {
+        let position = self.smooth(p, w_set) * p.compliance_m_n;
+        self.moved_to(p, position)
+    }
+
+    /// [`Feed::step`] with the top also following the hole's advance `follow_m` (m, + down,
+    /// since the reference state): with a moving rock (the depth-of-cut bit law) the top feeds
+    /// at the rate the bit drills, so that a constant set-point holds the WOB. A non-finite
+    /// `follow_m` is ignored (the top holds its follow).
+    #[inline]
+    pub fn step_following(&mut self, p: &FeedParams, w_set: f64, follow_m: f64) -> (f64, f64, f64) {
+        if follow_m.is_finite() {
+            self.follow = follow_m;
+        }
+        let position = self.smooth(p, w_set) * p.compliance_m_n + self.follow;
+        self.moved_to(p, position)
+    }
+
+    /// The two stages; returns W₂ − W_ref.
+    #[inline]
+    fn smooth(&mut self, p: &FeedParams, w_set: f64) -> f64 {
         let d = p.alpha * (w_set - self.w1);
         if d.is_finite() {
             // max/min, not clamp: clamp asserts its bounds, and the kernel must not panic.
             self.w1 += d.max(-p.max_step_n).min(p.max_step_n);
         }
         self.w2 += p.alpha * (self.w1 - self.w2);
-        let position = (self.w2 - self.w_ref) * p.compliance_m_n;
+        self.w2 - self.w_ref
+    }
+
+    #[inline]
+    fn moved_to(&mut self, p: &FeedParams, position: f64) -> (f64, f64, f64) {
         self.speed = (position - self.position) / p.dt;
         self.position = position;
         (self.w2, self.position, self.speed)
@@ -200,6 +231,32 @@ mod tests {
         let left = 10e3 * (1.0 + 24.0) * libm::exp(-24.0);
         assert!((f.wob_n() - 150e3).abs() <= 1.01 * left, "{}", f.wob_n());
         assert!((f.position_m() - 10e3 * C).abs() <= 1.01 * left * C);
+    }
+
+    /// Following the hole: the top position is the set-point's stretch plus the follow; a
+    /// constant set-point adds nothing, the speed is the follow's rate, a non-finite follow is
+    /// ignored (the last one held).
+    #[test]
+    fn following_adds_the_hole_advance() {
+        let dt = 1e-3;
+        let p = params(dt);
+        let mut f = Feed::new(140e3);
+        let mut g = Feed::new(140e3);
+        for k in 1..=1000 {
+            let follow = 4.4e-3 * k as f64 * dt;
+            let (w, x, v) = f.step_following(&p, 150e3, follow);
+            let (w0, x0, v0) = g.step(&p, 150e3);
+            assert_eq!(w, w0);
+            assert!((x - (x0 + follow)).abs() < 1e-15);
+            assert!((v - (v0 + 4.4e-3)).abs() < 1e-9);
+        }
+        let x = f.position_m();
+        f.step_following(&p, 150e3, f64::NAN);
+        g.step(&p, 150e3);
+        assert!(
+            (f.position_m() - (g.position_m() + 4.4e-3)).abs() < 1e-15,
+            "{x}"
+        );
     }
 
     /// A one-sample (10 ms) 1000 kN spike moves W₁ by at most ṙ_max × 10 ms, and the feed's WOB

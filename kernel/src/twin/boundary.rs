@@ -40,7 +40,16 @@ impl<const N: usize> Twin<N> {
             Axial::RockSpring { .. } => {
                 let (w_set, p) = self.feed_target(w0);
                 let lifting = p != self.feed_params;
-                let out = self.feed.step(&p, w_set);
+                let out = match self.model.cut {
+                    // The depth-of-cut law's rock moves: the top also follows the hole
+                    // (`cut.rs`); off bottom the hole does not advance, so the lift mode's
+                    // gap is measured from the hole as it is.
+                    Some(_) => {
+                        let follow = self.hole_advance();
+                        self.feed.step_following(&p, w_set, follow)
+                    }
+                    None => self.feed.step(&p, w_set),
+                };
                 if !lifting {
                     self.lift_base_n = out.0;
                 }
@@ -64,7 +73,10 @@ impl<const N: usize> Twin<N> {
         let harmonic = self.model.wob_amplitude * libm::sin(self.model.bit_factor * self.theta_top);
         self.loads = StepLoads {
             omega,
-            rock_u: self.rock_u - top_u,
+            rock_u: match self.model.cut {
+                Some(_) => self.cut_surface(top_u),
+                None => self.rock_u - top_u,
+            },
             rock_v: -top_v,
             top_v,
             harmonic,
