@@ -9,6 +9,7 @@
 //! | `wits0:listen://ADDR:PORT` | WITS0 from the clients that connect to us, one after the other |
 //! | `wits0:-` | WITS0 on stdin |
 //! | `drilltwin run` | a synthetic rig stream of a truth twin ([`synth`]) |
+//! | `drilltwin synth --scenario rig-day` | a rig day from the truth simulator of another model family, written as CSV ([`rigday`]) |
 //! | an iterator (tests, replay) | [`IterSource`] |
 //! | testing aid, any of the above wrapped | the fault injector ([`faulty`]) |
 //!
@@ -28,6 +29,7 @@ use drilltwin_shared::SurfaceSample;
 pub mod faulty;
 pub mod file;
 pub mod pace;
+pub mod rigday;
 pub mod synth;
 pub mod wits0_link;
 
