@@ -7,7 +7,7 @@ use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use drilltwin::kernel::{Config, SurfaceInput, Twin};
-use drilltwin::shared::config::Solver;
+use drilltwin::shared::config::{Solver, TopDriveMode};
 
 struct Counting;
 
@@ -42,10 +42,16 @@ fn ten_thousand_steps_allocate_nothing() {
     std::thread::Builder::new()
         .stack_size(256 << 20)
         .spawn(|| {
-            for solver in [Solver::Direct, Solver::NodeIteration] {
+            for (solver, mode) in [
+                (Solver::Direct, TopDriveMode::Kinematic),
+                (Solver::NodeIteration, TopDriveMode::Kinematic),
+                // the top drive as a machine (issue 15 item 2)
+                (Solver::Direct, TopDriveMode::Machine),
+            ] {
                 let mut cfg = Config::paper(true);
                 cfg.sim.elements = 64;
                 cfg.sim.solver = solver;
+                cfg.top_drive.mode = mode;
                 let mut twin = Box::new(Twin::<64>::new(&cfg).unwrap());
                 // lateral DOFs live and in contact part of the time: the full code path
                 twin.perturb_lateral(20, [0.09, 0.0], [0.5, 0.0]);
@@ -61,7 +67,7 @@ fn ten_thousand_steps_allocate_nothing() {
                 let n = ALLOCS.load(Ordering::Relaxed) - before;
                 assert!(acc.is_finite());
                 assert!(acc > 0.0);
-                assert_eq!(n, 0, "{solver:?}: {n} allocations in 10^4 steps");
+                assert_eq!(n, 0, "{solver:?} {mode:?}: {n} allocations in 10^4 steps");
             }
             // The counter does count: a Vec on this thread is seen.
             COUNTING.with(|c| c.set(true));

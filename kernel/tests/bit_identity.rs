@@ -21,6 +21,10 @@
 //! eccentric_frozen_force_bit 0x8ab353036810732c. The paper cases (lateral DOFs exactly zero)
 //! did not change.
 //!
+//! Estimate fields appended after the recording (the top drive's, issue 15 item 2) are left out
+//! of the hash ([`RECORDED_F64_FIELDS`]); with the kinematic top (the default) they are exact
+//! copies of recorded fields, asserted by `kinematic_top_drive_fields`.
+//!
 //! Re-recorded again (branch rigday, issue 14 item 1): the WOB set-point now reaches the string
 //! through the axial top feed (`kernel/src/feed.rs`: a rate-bounded two-stage low-pass moving
 //! the top, stretch formulation) instead of a jump of the rock surface within one step
@@ -37,6 +41,11 @@
 use drilltwin_kernel::{Config, Estimate, SurfaceInput, Twin};
 use drilltwin_shared::config::{Initial, Solver};
 use drilltwin_shared::wire::Channels;
+
+/// The `Estimate` f64 fields that existed when the hashes were recorded (up to
+/// `wob_offset_n`); the top-drive fields appended by issue 15 item 2 are checked by
+/// [`kinematic_top_drive_fields`] instead.
+const RECORDED_F64_FIELDS: usize = 23;
 
 /// 120 rpm in rad/s.
 const OMEGA: f64 = 120.0 * core::f64::consts::PI / 30.0;
@@ -60,8 +69,10 @@ impl Fnv {
         self.word(x.to_bits());
     }
     fn estimate(&mut self, e: &Estimate) {
-        for x in e.f64_fields() {
-            self.f(x);
+        // The fields the hashes were recorded with; later fields are checked on their own
+        // (`kinematic_top_drive_fields`), so that appending a field does not move the hashes.
+        for x in &e.f64_fields()[..RECORDED_F64_FIELDS] {
+            self.f(*x);
         }
         self.word(e.health.0 as u64);
         self.word(e.sweeps as u64);
@@ -250,4 +261,31 @@ fn eccentric_frozen_force_bit() {
         measured(k, t, prev, false)
     });
     check("eccentric_frozen_force_bit", h, 0xc35a4578858ca77a, &last);
+}
+
+/// With the kinematic top (the default) the top-drive fields appended to the estimate are the
+/// twin's top speed (measured + correction) and its surface torque, bit for bit, every step.
+#[test]
+fn kinematic_top_drive_fields() {
+    let mut cfg = Config::paper(true);
+    cfg.sim.elements = 32;
+    cfg.sim.initial = Initial::Steady;
+    let mut t = Box::new(Twin::<32>::new(&cfg).expect("valid config"));
+    let dt = t.dt();
+    let mut last = *t.estimate();
+    for k in 1..=500u64 {
+        let inp = measured(k, k as f64 * dt, &last, true);
+        last = t.step(&inp);
+        assert_eq!(
+            last.top_drive_speed_rad_s.to_bits(),
+            (last.surface_speed_rad_s + last.speed_correction_rad_s).to_bits(),
+            "step {k}"
+        );
+        assert_eq!(
+            last.top_drive_torque_nm.to_bits(),
+            last.surface_torque_nm.to_bits(),
+            "step {k}"
+        );
+    }
+    assert!(t.top_drive().is_none());
 }

@@ -96,6 +96,10 @@ columns! {
     wob_offset_kn: f64 = wob_offset_n, |e| n_to_kn(e.wob_offset_n);
     /// Estimator state bits (`drilltwin_shared::EstimatorFlags`).
     estimator_bits: u8 = estimator, |e| e.estimator;
+    /// The twin's top (quill) speed, rpm (kinematic: measured + correction; machine: the drive's).
+    top_drive_rpm: f64 = top_drive_speed_rad_s, |e| rad_s_to_rpm(e.top_drive_speed_rad_s);
+    /// The twin's top-drive motor torque T_string + J_TD·θ̈, kN·m (kinematic: the surface torque).
+    top_drive_torque_knm: f64 = top_drive_torque_nm, |e| nm_to_knm(e.top_drive_torque_nm);
 }
 
 #[cfg(test)]

@@ -62,8 +62,10 @@ pub const MAGIC: [u8; 8] = *b"DTWINREC";
 /// have; 5 = estimate records carry the kernel's estimate sequence number
 /// ([`Record::Estimate`]), so `replay` aligns estimates by it and a lost record cannot shift the
 /// comparison; 6 = input records of `SurfaceSample` v2 (block position, hole depth, speed
-/// set-point, standpipe pressure) and a config with the WOB feed (`operation.wob_feed_*`).
-pub const FORMAT_VERSION: u16 = 6;
+/// set-point, standpipe pressure) and a config with the WOB feed (`operation.wob_feed_*`); 7 =
+/// estimates with the top-drive fields (`top_drive_speed_rad_s`, `top_drive_torque_nm`) and a
+/// config with `[top_drive]`.
+pub const FORMAT_VERSION: u16 = 7;
 /// The oldest format whose header layout this build still parses: 1 (no runner options).
 /// Versions 1 to 5 parse but are refused ([`RecordError::UnsupportedVersion`]): their records
 /// and config blobs are postcard of the older `Estimate` / `Config` layouts, which this build

@@ -3,7 +3,9 @@
 //! outputs (surface torque, hook load, wellbore friction torque); its corrections act on this
 //! step: the friction scales are written into the model's bit law (μ_c, μ_s; MODEL.md §4) and
 //! walls (μ_w; §6, eq. 8), and the top-speed correction and the WOB offset shift the held
-//! set-points that the top drive and the bit see.
+//! set-points that the top drive and the bit see. The torque innovation is taken against the
+//! twin's motor torque (`Estimate::top_drive_torque_nm`): with the top drive as a machine it
+//! includes J_TD·θ̈, as the rig's torque from motor current does (issue 15 item 2).
 
 use drilltwin_shared::wire::Health;
 
@@ -31,7 +33,9 @@ impl<const N: usize> Twin<N> {
         self.estimator.update(
             torque,
             hook,
-            self.estimate.surface_torque_nm,
+            // the twin's torque as the rig measures it: the motor's T_string + J_TD·θ̈ with the
+            // top drive as a machine, the surface torque (the same value) with a kinematic top
+            self.estimate.top_drive_torque_nm,
             self.estimate.hook_load_n,
             self.buoyed_weight,
             nominal.slip_torque(w0, omega),

@@ -7,7 +7,10 @@
 //! 2. **estimator** (`correct.rs`) — the online estimator's innovations (docs/estimation.md),
 //!    and its corrections applied: friction scales written into the model, the top-speed
 //!    correction and the WOB offset;
-//! 3. **top drive** (`boundary.rs`) — the top speed is piecewise constant per step: the relative
+//! 3. **top drive** (`drive.rs`, `boundary.rs`) — the top's speed for the step: the measured
+//!    one (kinematic, MODEL.md §3.1) or the top drive's as a machine ([`crate::top_drive`],
+//!    `[top_drive] mode = "machine"`, driven by the speed set-point); it is piecewise constant
+//!    per step either way: the relative
 //!    twist rates jump by −ΔΩ so that absolute speeds stay continuous (MODEL.md §3.1 twist
 //!    formulation); the clock, the top angle and the boundary loads of the step;
 //! 4. **assemble** (`assemble.rs`) — refresh the geometric stiffness K_N once per step (§2.3),
@@ -32,6 +35,7 @@
 mod assemble;
 mod boundary;
 mod correct;
+mod drive;
 mod input;
 mod output;
 mod recover;
@@ -50,6 +54,7 @@ use crate::feed::{Feed, FeedParams};
 use crate::model::Model;
 use crate::newmark::Newmark;
 use crate::solver::V4;
+use crate::top_drive::{Drive, DriveParams};
 
 pub use input::{
     BLOCK_POSITION_RANGE_M, MAX_DEPTH_M, MAX_FLOW_M3_S, MAX_STANDPIPE_PRESSURE_PA,
@@ -108,6 +113,13 @@ pub struct Twin<const N: usize> {
     mu_wall_applied: f64,
     /// Buoyed weight of the string G_b, N (the estimator's static axial balance).
     buoyed_weight: f64,
+    /// The top drive as a machine (`[top_drive] mode = "machine"`): its parameters (None: the
+    /// kinematic top), its state, and the top half-element's inertia it carries, kg·m².
+    drive_params: Option<DriveParams>,
+    drive: Drive,
+    drive_j_extra: f64,
+    /// The top is held (string in the slips): top speed 0 whatever the input ([`Twin::hold_top`]).
+    top_held: bool,
     estimate: Estimate,
 }
 
@@ -162,6 +174,10 @@ impl<const N: usize> Twin<N> {
             mu_wall_nominal: cfg.contact.friction,
             mu_wall_applied: cfg.contact.friction,
             buoyed_weight: 0.0,
+            drive_params: None,
+            drive: Drive::default(),
+            drive_j_extra: 0.0,
+            top_held: false,
             estimate: Estimate::default(),
             model,
         };
@@ -187,6 +203,7 @@ impl<const N: usize> Twin<N> {
             twin.sys.frozen_t[e] = twin.element_torque(e);
         }
         twin.refresh_lateral();
+        twin.init_drive(cfg, omega);
         twin.estimate = twin.make_estimate(0.0, 0, 0.0, Health(0));
         Ok(twin)
     }
@@ -197,6 +214,7 @@ impl<const N: usize> Twin<N> {
     pub fn step(&mut self, input: &SurfaceInput) -> Estimate {
         let mut health = self.accept_input(input);
         let (omega, w0) = self.apply_estimator(health);
+        let omega = self.top_speed(omega, &mut health);
         self.apply_boundary(omega, w0);
         self.assemble(&mut health);
         let (sweeps, residual) = self.solve(&mut health);

@@ -53,12 +53,7 @@ impl<const N: usize> Twin<N> {
             Some(i) => omega + twin.to.v[i],
             None => omega,
         };
-        // Surface torque: reaction of the top node (MODEL.md §3.1).
-        let k0 = -self.sys.to_k.o[0];
-        let m0 = self.sys.to_m.o[0];
-        let surface_torque = -k0 * self.to.x[0] - self.model.beta * k0 * self.to.v[0]
-            + m0 * self.to.a[0]
-            + self.sys.top_tors_drag * omega;
+        let surface_torque = self.surface_torque();
         let ka0 = -self.sys.ax_k.o[0];
         let ma0 = self.sys.ax_m.o[0];
         let hook = self.sys.top_gravity + ka0 * self.ax.x[0] + self.model.beta * ka0 * self.ax.v[0]
@@ -105,10 +100,26 @@ impl<const N: usize> Twin<N> {
             health,
             sweeps,
             stuck: self.stuck as u8,
+            top_drive_speed_rad_s: omega,
+            top_drive_torque_nm: match self.drive_params {
+                Some(_) => self.drive.torque_nm(),
+                None => surface_torque,
+            },
             ..Estimate::default()
         };
         self.estimator.fill(&mut est);
         est
+    }
+
+    /// Surface torque: the reaction of the top node (MODEL.md §3.1), the string's torque at the
+    /// quill, N·m.
+    #[inline]
+    pub(super) fn surface_torque(&self) -> f64 {
+        let k0 = -self.sys.to_k.o[0];
+        let m0 = self.sys.to_m.o[0];
+        -k0 * self.to.x[0] - self.model.beta * k0 * self.to.v[0]
+            + m0 * self.to.a[0]
+            + self.sys.top_tors_drag * self.omega
     }
 
     /// State of node `i` (0 = top free node, N − 1 = bit); `None` past the end.

@@ -11,13 +11,16 @@
 //! * `validate.rs` — [`Config::validate`] checks every field up front;
 //! * `error.rs` — [`ConfigError`] names the key (as the TOML path), the value and the allowed range,
 //!   so that a validated config can never produce a non-finite or unstable model;
-//! * `well.rs` — the well path and hole schema (`well.survey`, `[[well.hole]]`) and their checks.
+//! * `well.rs` — the well path and hole schema (`well.survey`, `[[well.hole]]`) and their checks;
+//! * `drive.rs` — `[top_drive]`: the top drive as a machine (issue 15 item 2).
 
+mod drive;
 mod error;
 mod paper;
 mod validate;
 mod well;
 
+pub use drive::{SpeedController, TopDriveConfig, TopDriveMode};
 pub use error::{ConfigError, Key};
 pub use paper::paper_sections;
 pub use well::{
@@ -63,6 +66,8 @@ pub struct Config {
     /// Online correction of the twin from measured surface torque and hook load
     /// (docs/estimation.md).
     pub estimator: EstimatorConfig,
+    /// The top drive: kinematic (the measured speed imposed, the default) or a machine.
+    pub top_drive: TopDriveConfig,
 }
 
 /// Mud, hole and well path (`well.rs` has the survey and hole-section rules).

@@ -392,6 +392,58 @@ impl Config {
             1.0e-3,
             3600.0,
         )?;
+        let d = &self.top_drive;
+        check(
+            k("top_drive.rated_torque_knm"),
+            d.rated_torque_knm,
+            0.1,
+            1.0e3,
+        )?;
+        check(k("top_drive.max_speed_rpm"), d.max_speed_rpm, 1.0, 1.0e3)?;
+        check(
+            k("top_drive.motor_inertia_kg_m2"),
+            d.motor_inertia_kg_m2,
+            0.0,
+            1.0e4,
+        )?;
+        check(k("top_drive.gear_ratio"), d.gear_ratio, 0.1, 100.0)?;
+        check(
+            k("top_drive.quill_inertia_kg_m2"),
+            d.quill_inertia_kg_m2,
+            0.0,
+            1.0e5,
+        )?;
+        // J_TD > 0: a massless drive would make the drive equation algebraic.
+        check(
+            k("top_drive.motor_inertia_kg_m2"),
+            d.inertia_kg_m2(),
+            1.0,
+            1.0e6,
+        )?;
+        check(
+            k("top_drive.speed_bandwidth_hz"),
+            d.speed_bandwidth_hz,
+            0.01,
+            100.0,
+        )?;
+        check(
+            k("top_drive.integral_corner_hz"),
+            d.integral_corner_hz,
+            0.0,
+            100.0,
+        )?;
+        check(
+            k("top_drive.soft_torque_frequency_hz"),
+            d.soft_torque_frequency_hz,
+            0.001,
+            10.0,
+        )?;
+        check(
+            k("top_drive.soft_torque_impedance_scale"),
+            d.soft_torque_impedance_scale,
+            0.01,
+            100.0,
+        )?;
         Ok(())
     }
 }

@@ -1,7 +1,7 @@
 //! Fixed-size, pointer-free payloads that cross a boundary. All are `#[repr(C)]` (or
 //! `#[repr(transparent)]` over a `u32`) and `Copy`, with explicit padding, so they can be sent
 //! zero-copy through shared memory (iceoryx2) and recorded byte-for-byte; each message type
-//! carries a versioned iceoryx2 `type_name` (`drilltwin.Estimate.v2`), bumped whenever its
+//! carries a versioned iceoryx2 `type_name` (`drilltwin.Estimate.v3`), bumped whenever its
 //! layout changes.
 //!
 //! * [`step`]: what the kernel consumes and produces each fixed step — [`SurfaceInput`],

@@ -113,6 +113,12 @@ impl Health {
     /// estimate is (nearly) the open-loop twin's. The reason is on the estimator flags
     /// ([`EstimatorFlags::OUT_OF_REACH`], [`EstimatorFlags::reach_reason`]). A state, not a fault.
     pub const ESTIMATOR_OPEN_LOOP: u32 = 1 << 12;
+    // Bits 13–18: rig-day operating states; 21–22: rig-data checks; 23: bit law (allocated).
+    /// Top drive as a machine (`[top_drive] mode = "machine"`) without a speed set-point
+    /// channel: the measured surface speed is the controller's set-point this step.
+    pub const TOP_DRIVE_SPEED_AS_SETPOINT: u32 = 1 << 19;
+    /// Top drive as a machine: the motor torque was at the rated (limit) torque this step.
+    pub const TOP_DRIVE_TORQUE_LIMIT: u32 = 1 << 20;
 
     /// Every bit that reports on the input rather than on the physics: a rejected value, and
     /// each held channel (time, speed, WOB, torque, hook load, tool).
@@ -135,7 +141,7 @@ impl Health {
 #[cfg_attr(
     feature = "iceoryx2",
     derive(ZeroCopySend),
-    type_name("drilltwin.Estimate.v2")
+    type_name("drilltwin.Estimate.v3")
 )]
 #[repr(C)]
 pub struct Estimate {
@@ -187,6 +193,14 @@ pub struct Estimate {
     pub friction_scale: f64,
     /// Adapted WOB offset added to the WOB set-point, N.
     pub wob_offset_n: f64,
+    /// The twin's top (quill) speed this step, rad/s: with a kinematic top the measured speed
+    /// plus `speed_correction_rad_s`; with the top drive as a machine the drive's speed (plus
+    /// the same correction) — to compare with the measured `surface_speed_rad_s`.
+    pub top_drive_speed_rad_s: f64,
+    /// The twin's top-drive motor torque, N·m: with the top drive as a machine
+    /// T_string + J_TD·θ̈ (what a rig measures from motor current, to compare with the measured
+    /// torque); with a kinematic top `surface_torque_nm` (no drive inertia is modelled).
+    pub top_drive_torque_nm: f64,
     /// Health bits ([`Health`]).
     pub health: Health,
     /// Sweeps (node iteration) or iterations (direct) used this step.
@@ -200,7 +214,7 @@ pub struct Estimate {
 }
 
 /// Number of `f64` fields of [`Estimate`].
-pub const ESTIMATE_F64_FIELDS: usize = 23;
+pub const ESTIMATE_F64_FIELDS: usize = 25;
 /// Number of integer fields of [`Estimate`]: `health`, `sweeps`, `stuck`, `estimator`.
 pub const ESTIMATE_INT_FIELDS: usize = 4;
 /// Number of fields of [`Estimate`] (the padding is not a field).
@@ -236,6 +250,8 @@ impl Estimate {
         "speed_correction_rad_s",
         "friction_scale",
         "wob_offset_n",
+        "top_drive_speed_rad_s",
+        "top_drive_torque_nm",
         "health",
         "sweeps",
         "stuck",
@@ -269,6 +285,8 @@ impl Estimate {
             self.speed_correction_rad_s,
             self.friction_scale,
             self.wob_offset_n,
+            self.top_drive_speed_rad_s,
+            self.top_drive_torque_nm,
         ]
     }
 
