@@ -19,7 +19,7 @@
 //! | layer | modules | what | MODEL.md |
 //! |---|---|---|---|
 //! | 0 | [`newmark`], [`solver`] | the numerics: Newmark-β constants, predictor and update, generic over a scalar and the lateral 4-vector; pure linear algebra of the Newmark-effective system (scalar and 4×4-block tridiagonal chains, Thomas and block-Thomas factorisations, static condensation onto the bit, the 5×5 inverse), which knows nothing of the twin | §7, §8.4 |
-//! | 1 | [`loads`], [`estimate`], [`well`], [`feed`], [`top_drive`] | the laws, each a pure function of local state: bit–rock (rock spring / applied WOB, stick/slip), Hertz–Coulomb wellbore contact, impact-tool pulses; the stick–slip severity window and the online estimator (output injection at the top, bounded friction and WOB adaptation, and its out-of-reach supervisor `estimate::reach`: a misfit the bounded adaptation cannot absorb, detected with hysteresis and a reason code, backs the injection off to the open-loop boundary; docs/estimation.md); the well path (minimum curvature through the survey: inclination, azimuth, TVD, curvature per measured depth) and the hole sections by depth; the axial top feed (an auto-driller-like, rate-bounded two-stage low-pass from the WOB set-point to the top's position and speed); the top drive as a machine (drive inertia, PI speed controller with torque limit and anti-windup, soft torque; backward Euler) | §3.1, §3.2, §4, §5, §6; issue 13; issue 15 item 2; PHYSICS-REVIEW §C1 |
+//! | 1 | [`loads`], [`estimate`], [`well`], [`feed`], [`top_drive`], [`motor`] | the laws, each a pure function of local state: bit–rock (rock spring / applied WOB, stick/slip), Hertz–Coulomb wellbore contact, impact-tool pulses; the stick–slip severity window and the online estimator (output injection at the top, bounded friction and WOB adaptation, and its out-of-reach supervisor `estimate::reach`: a misfit the bounded adaptation cannot absorb, detected with hysteresis and a reason code, backs the injection off to the open-loop boundary; docs/estimation.md); the well path (minimum curvature through the survey: inclination, azimuth, TVD, curvature per measured depth) and the hole sections by depth; the axial top feed (an auto-driller-like, rate-bounded two-stage low-pass from the WOB set-point to the top's position and speed); the top drive as a machine (drive inertia, PI speed controller with torque limit and anti-windup, soft torque; backward Euler); the mud motor's data-sheet line (speed ∝ flow, torque ∝ ΔP, leakage ∝ ΔP) | §3.1, §3.2, §4, §5, §6; issue 13; issue 15 items 2, 3; PHYSICS-REVIEW §C1 |
 //! | 2 | [`model`] | validated configuration → the immutable SI model on the fixed mesh (mesher, section properties, walls, bit law, tool, probes) and the element matrices | §1, §2, §9 |
 //! | 3 | [`twin`] | `Twin<N>`: owns model and state; [`Twin::step`] is its list of stages, one file each under `twin/`: input → estimator → top drive → assemble → solve (`twin/solve/`: node iteration, direct) → update → output, with recovery | §3.1, §7, §8 |
 //!
@@ -41,6 +41,7 @@ pub mod estimate;
 pub mod feed;
 pub mod loads;
 pub mod model;
+pub mod motor;
 pub mod newmark;
 pub mod solver;
 pub mod top_drive;

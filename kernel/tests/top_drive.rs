@@ -222,9 +222,9 @@ fn set_point_missing_or_bad_is_held_and_flagged() {
     let mut t = Box::new(Twin::<32>::new(&machine(SpeedController::Pi)).unwrap());
     let dt = t.dt();
     let e = t.step(&SurfaceInput::new(dt, OMEGA, 140e3, false));
-    assert!(e.health.has(Health::TOP_DRIVE_SPEED_AS_SETPOINT));
+    assert!(e.health.has(Health::DRIVE_INPUT_MISSING));
     let e = t.step(&setpoint_input(2.0 * dt));
-    assert!(!e.health.has(Health::TOP_DRIVE_SPEED_AS_SETPOINT));
+    assert!(!e.health.has(Health::DRIVE_INPUT_MISSING));
     assert!(!e.health.has(Health::INPUT_REJECTED));
     for (k, bad) in [f64::NAN, f64::INFINITY, -1.0, 1e6].into_iter().enumerate() {
         for j in 0..200 {
@@ -232,7 +232,7 @@ fn set_point_missing_or_bad_is_held_and_flagged() {
             i.speed_setpoint_rad_s = bad;
             let e = t.step(&i);
             assert!(e.health.has(Health::INPUT_REJECTED), "{bad}");
-            assert!(!e.health.has(Health::TOP_DRIVE_SPEED_AS_SETPOINT), "{bad}");
+            assert!(!e.health.has(Health::DRIVE_INPUT_MISSING), "{bad}");
             assert!(e.f64_fields().iter().all(|x| x.is_finite()), "{bad}");
             // Held at 120 rpm: the quill stays near it.
             assert!(

@@ -10,7 +10,7 @@
 //! at the end; a name is never reused for other data.
 
 use drilltwin_shared::Estimate;
-use drilltwin_shared::units::{n_to_kn, nm_to_knm, rad_s_to_rpm};
+use drilltwin_shared::units::{BAR, n_to_kn, nm_to_knm, rad_s_to_rpm};
 use drilltwin_shared::wire::ESTIMATE_FIELDS;
 use serde::{Deserialize, Serialize};
 
@@ -100,6 +100,13 @@ columns! {
     top_drive_rpm: f64 = top_drive_speed_rad_s, |e| rad_s_to_rpm(e.top_drive_speed_rad_s);
     /// The twin's top-drive motor torque T_string + J_TD·θ̈, kN·m (kinematic: the surface torque).
     top_drive_torque_knm: f64 = top_drive_torque_nm, |e| nm_to_knm(e.top_drive_torque_nm);
+    /// Mud motor: rotor speed relative to the stator, rpm (0 without a motor).
+    motor_rpm: f64 = motor_speed_rad_s, |e| rad_s_to_rpm(e.motor_speed_rad_s);
+    /// Mud motor: torque on the rotor, kN·m.
+    motor_torque_knm: f64 = motor_torque_nm, |e| nm_to_knm(e.motor_torque_nm);
+    /// Mud motor: differential pressure, bar.
+    motor_differential_pressure_bar: f64 = motor_differential_pressure_pa,
+        |e| e.motor_differential_pressure_pa / BAR;
 }
 
 #[cfg(test)]

@@ -3,7 +3,7 @@
 //! before, untouched. With the top drive as a machine ([`crate::top_drive`], issue 15 item 2)
 //! it is the drive's quill speed after one backward-Euler step on the speed set-point (the
 //! `SPEED_SETPOINT` channel; without it the measured speed, flagged
-//! `Health::TOP_DRIVE_SPEED_AS_SETPOINT`), plus the estimator's correction.
+//! `Health::DRIVE_INPUT_MISSING`), plus the estimator's correction.
 //!
 //! The reference frame does not change: the torsional DOFs stay the twist relative to the top,
 //! whose speed is piecewise constant per step; `boundary.rs` shifts the relative twist rates by
@@ -60,7 +60,7 @@ impl<const N: usize> Twin<N> {
         let set = if good.valid.has(Channels::SPEED_SETPOINT) {
             good.speed_setpoint_rad_s
         } else {
-            health.0 |= Health::TOP_DRIVE_SPEED_AS_SETPOINT;
+            health.0 |= Health::DRIVE_INPUT_MISSING;
             good.surface_speed_rad_s
         };
         let delta = if self.estimator.enabled() {
@@ -76,7 +76,7 @@ impl<const N: usize> Twin<N> {
         let b = t_s - k0 * self.nm.dt * w0 - damp * self.omega + k * delta;
         let w = self.drive.step(&p, set, b, k, self.drive_j_extra);
         if self.drive.limited() {
-            health.0 |= Health::TOP_DRIVE_TORQUE_LIMIT;
+            health.0 |= Health::DRIVE_AT_LIMIT;
         }
         w + delta
     }

@@ -16,6 +16,7 @@
 //! 4. **assemble** (`assemble.rs`) — refresh the geometric stiffness K_N once per step (§2.3),
 //!    the effective lateral blocks, and the Newmark right-hand side R̂ (§7, eq. 13) with gravity,
 //!    fluid drag on the rigid rotation, eccentric mass (§1.4) and tool pulses (§5);
+//!    With a mud motor (`motor.rs`) its torque pair is added to the right-hand side;
 //! 5. **solve** (`solve/`) — bounded node iteration (§8) or direct block solve (§8.4), with bit
 //!    (§3.2, §4) and contact (§6) inside;
 //! 6. **update** (`update.rs`) — Newmark velocities and accelerations (eqs. 11–12);
@@ -37,6 +38,7 @@ mod boundary;
 mod correct;
 mod drive;
 mod input;
+mod motor;
 mod output;
 mod recover;
 mod solve;
@@ -120,6 +122,8 @@ pub struct Twin<const N: usize> {
     drive_j_extra: f64,
     /// The top is held (string in the slips): top speed 0 whatever the input ([`Twin::hold_top`]).
     top_held: bool,
+    /// The mud motor (`[motor]`, `motor.rs`): its law and place in the chain.
+    motor: Option<motor::MotorPlace>,
     estimate: Estimate,
 }
 
@@ -132,7 +136,8 @@ impl<const N: usize> Twin<N> {
                 sections: 2,
             });
         }
-        let model = Model::<N>::new(cfg)?;
+        let mut model = Model::<N>::new(cfg)?;
+        let motor = motor::place(&mut model, cfg)?;
         let nm = Newmark::new(cfg.sim.dt_s, cfg.sim.newmark_gamma, cfg.sim.newmark_beta);
         let sys = System::assemble(&model, &nm);
         let zero_input = SurfaceInput::new(0.0, 0.0, model.wob, false);
@@ -178,9 +183,11 @@ impl<const N: usize> Twin<N> {
             drive: Drive::default(),
             drive_j_extra: 0.0,
             top_held: false,
+            motor,
             estimate: Estimate::default(),
             model,
         };
+        twin.assemble_motor();
         twin.lateral_live = twin.sys.any_ecc;
         twin.buoyed_weight = twin.sys.top_gravity + twin.sys.gravity.iter().sum::<f64>();
         twin.calibrate_bit();
@@ -217,6 +224,7 @@ impl<const N: usize> Twin<N> {
         let omega = self.top_speed(omega, &mut health);
         self.apply_boundary(omega, w0);
         self.assemble(&mut health);
+        self.motor_loads(&mut health);
         let (sweeps, residual) = self.solve(&mut health);
         self.update();
         self.output(omega, sweeps, residual, health)

@@ -73,6 +73,7 @@ impl<const N: usize> Twin<N> {
             health.0 |= Health::BIT_OFF_BOTTOM;
         }
         let bit_speed = omega + self.to.v[b];
+        let (motor_speed, motor_torque, motor_dp) = self.motor_output(&mut health);
         self.severity.push(bit_speed);
         if !self.severity.full() {
             health.0 |= Health::SEVERITY_WINDOW_FILLING;
@@ -105,6 +106,9 @@ impl<const N: usize> Twin<N> {
                 Some(_) => self.drive.torque_nm(),
                 None => surface_torque,
             },
+            motor_speed_rad_s: motor_speed,
+            motor_torque_nm: motor_torque,
+            motor_differential_pressure_pa: motor_dp,
             ..Estimate::default()
         };
         self.estimator.fill(&mut est);

@@ -101,6 +101,8 @@ impl<const N: usize> Twin<N> {
             0.0
         };
         self.work.contact = [ContactForce::default(); N];
+        // With a mud motor the torsional part is solved again with the motor's steady speed.
+        self.motor_static_state(omega, w0);
     }
 }
 

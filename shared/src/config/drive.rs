@@ -1,7 +1,10 @@
-//! The rotary drive's configuration: `[top_drive]`, the top drive as a machine (issue 15 item 2;
+//! The rotary drives' configuration: `[top_drive]`, the top drive as a machine (issue 15 item 2;
 //! MODEL.md §3.1 for the kinematic top it replaces), from a top drive's data sheet (rated torque,
 //! maximum speed, motor inertia, gear ratio) and its speed controller (a stiff PI or soft
-//! torque). The kernel converts it to SI in `drilltwin_kernel::top_drive::DriveParams::new`.
+//! torque); `[motor]`, a positive-displacement mud motor in the BHA (issue 15 item 3) from its
+//! data sheet (rev/L, torque per differential pressure, the leakage line, max ΔP). The kernel
+//! converts them to SI in `drilltwin_kernel::top_drive::DriveParams::new` and
+//! `drilltwin_kernel::motor::MotorParams::new`.
 
 use serde::{Deserialize, Serialize};
 
@@ -87,5 +90,45 @@ impl TopDriveConfig {
     /// The drive's inertia referred to the quill, J_TD = J_motor·g² + J_quill, kg·m².
     pub fn inertia_kg_m2(&self) -> f64 {
         self.motor_inertia_kg_m2 * self.gear_ratio * self.gear_ratio + self.quill_inertia_kg_m2
+    }
+}
+
+/// `[motor]`: a positive-displacement mud motor (PDM) in the BHA, off by default. Its power
+/// section splits the string at `height_above_bit_m`: the stator turns with the string above,
+/// the rotor (with the bearing section and the bit below it) at the string's speed plus the
+/// motor's. Data-sheet line: no-load speed ∝ flow (`rev_per_l`), torque ∝ differential pressure
+/// (`torque_per_pressure_nm_bar`), speed lost to leakage ∝ differential pressure
+/// (`leakage_l_min_bar`): `ω_rel = 2π·r·(Q − c_l·ΔP)`, `T = k_T·ΔP`.
+///
+/// Defaults [A]: the truth crate's `MudMotor::example` — 0.03 rev/L (90 rpm at 3000 L/min),
+/// 500 N·m/bar (20 kN·m at 40 bar), 18.75 L/min/bar of leakage (25 % speed drop at 40 bar and
+/// 3000 L/min), 40 bar maximum differential pressure, power section 9 m above the bit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MotorConfig {
+    /// A motor is run.
+    pub enabled: bool,
+    /// Height of the power section (the stator/rotor split) above the bit, m.
+    pub height_above_bit_m: f64,
+    /// No-load revolutions per litre of flow, rev/L.
+    pub rev_per_l: f64,
+    /// Torque per differential pressure, N·m/bar.
+    pub torque_per_pressure_nm_bar: f64,
+    /// Leakage flow per differential pressure, L/min per bar (> 0: the slope of the speed line).
+    pub leakage_l_min_bar: f64,
+    /// Maximum differential pressure of the data sheet, bar (above it: flagged, stall region).
+    pub max_differential_pressure_bar: f64,
+}
+
+impl Default for MotorConfig {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            height_above_bit_m: 9.0,
+            rev_per_l: 0.03,
+            torque_per_pressure_nm_bar: 500.0,
+            leakage_l_min_bar: 18.75,
+            max_differential_pressure_bar: 40.0,
+        }
     }
 }

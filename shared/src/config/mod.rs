@@ -12,7 +12,8 @@
 //! * `error.rs` — [`ConfigError`] names the key (as the TOML path), the value and the allowed range,
 //!   so that a validated config can never produce a non-finite or unstable model;
 //! * `well.rs` — the well path and hole schema (`well.survey`, `[[well.hole]]`) and their checks;
-//! * `drive.rs` — `[top_drive]`: the top drive as a machine (issue 15 item 2).
+//! * `drive.rs` — `[top_drive]`, the top drive as a machine, and `[motor]`, a mud motor (issue 15
+//!   items 2, 3).
 
 mod drive;
 mod error;
@@ -20,7 +21,7 @@ mod paper;
 mod validate;
 mod well;
 
-pub use drive::{SpeedController, TopDriveConfig, TopDriveMode};
+pub use drive::{MotorConfig, SpeedController, TopDriveConfig, TopDriveMode};
 pub use error::{ConfigError, Key};
 pub use paper::paper_sections;
 pub use well::{
@@ -68,6 +69,8 @@ pub struct Config {
     pub estimator: EstimatorConfig,
     /// The top drive: kinematic (the measured speed imposed, the default) or a machine.
     pub top_drive: TopDriveConfig,
+    /// A mud motor in the BHA (off by default).
+    pub motor: MotorConfig,
 }
 
 /// Mud, hole and well path (`well.rs` has the survey and hole-section rules).

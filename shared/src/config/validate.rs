@@ -444,6 +444,30 @@ impl Config {
             0.01,
             100.0,
         )?;
+        let m = &self.motor;
+        if m.enabled {
+            // Inside the string, below its top element and at most at the bit.
+            check(
+                k("motor.height_above_bit_m"),
+                m.height_above_bit_m,
+                0.0,
+                0.5 * self.string_length_m(),
+            )?;
+            check(k("motor.rev_per_l"), m.rev_per_l, 1e-4, 10.0)?;
+            check(
+                k("motor.torque_per_pressure_nm_bar"),
+                m.torque_per_pressure_nm_bar,
+                1.0,
+                1e5,
+            )?;
+            check(k("motor.leakage_l_min_bar"), m.leakage_l_min_bar, 1e-3, 1e4)?;
+            check(
+                k("motor.max_differential_pressure_bar"),
+                m.max_differential_pressure_bar,
+                1.0,
+                1000.0,
+            )?;
+        }
         Ok(())
     }
 }

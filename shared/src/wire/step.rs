@@ -114,11 +114,14 @@ impl Health {
     /// ([`EstimatorFlags::OUT_OF_REACH`], [`EstimatorFlags::reach_reason`]). A state, not a fault.
     pub const ESTIMATOR_OPEN_LOOP: u32 = 1 << 12;
     // Bits 13–18: rig-day operating states; 21–22: rig-data checks; 23: bit law (allocated).
-    /// Top drive as a machine (`[top_drive] mode = "machine"`) without a speed set-point
-    /// channel: the measured surface speed is the controller's set-point this step.
-    pub const TOP_DRIVE_SPEED_AS_SETPOINT: u32 = 1 << 19;
-    /// Top drive as a machine: the motor torque was at the rated (limit) torque this step.
-    pub const TOP_DRIVE_TORQUE_LIMIT: u32 = 1 << 20;
+    /// A drive's input channel is missing this step: the top drive as a machine
+    /// (`[top_drive] mode = "machine"`) without the speed set-point (the measured surface speed
+    /// is the controller's set-point), or a mud motor (`[motor]`) without a flow value yet (the
+    /// motor is taken as stopped, no flow).
+    pub const DRIVE_INPUT_MISSING: u32 = 1 << 19;
+    /// A drive at its limit this step: the top drive's motor torque at the rated torque, or the
+    /// mud motor's differential pressure above its data sheet's maximum (stall region).
+    pub const DRIVE_AT_LIMIT: u32 = 1 << 20;
 
     /// Every bit that reports on the input rather than on the physics: a rejected value, and
     /// each held channel (time, speed, WOB, torque, hook load, tool).
@@ -201,6 +204,14 @@ pub struct Estimate {
     /// T_string + J_TD·θ̈ (what a rig measures from motor current, to compare with the measured
     /// torque); with a kinematic top `surface_torque_nm` (no drive inertia is modelled).
     pub top_drive_torque_nm: f64,
+    /// Mud motor (`[motor]`): rotor speed relative to the stator, rad/s (0 without a motor).
+    /// The bit turns at the string's speed above the motor plus this.
+    pub motor_speed_rad_s: f64,
+    /// Mud motor: its torque on the rotor, N·m (0 without a motor).
+    pub motor_torque_nm: f64,
+    /// Mud motor: its differential pressure ΔP = T / k_T, Pa (0 without a motor): the standpipe
+    /// pressure rises by this over the off-bottom pressure.
+    pub motor_differential_pressure_pa: f64,
     /// Health bits ([`Health`]).
     pub health: Health,
     /// Sweeps (node iteration) or iterations (direct) used this step.
@@ -214,7 +225,7 @@ pub struct Estimate {
 }
 
 /// Number of `f64` fields of [`Estimate`].
-pub const ESTIMATE_F64_FIELDS: usize = 25;
+pub const ESTIMATE_F64_FIELDS: usize = 28;
 /// Number of integer fields of [`Estimate`]: `health`, `sweeps`, `stuck`, `estimator`.
 pub const ESTIMATE_INT_FIELDS: usize = 4;
 /// Number of fields of [`Estimate`] (the padding is not a field).
@@ -252,6 +263,9 @@ impl Estimate {
         "wob_offset_n",
         "top_drive_speed_rad_s",
         "top_drive_torque_nm",
+        "motor_speed_rad_s",
+        "motor_torque_nm",
+        "motor_differential_pressure_pa",
         "health",
         "sweeps",
         "stuck",
@@ -287,6 +301,9 @@ impl Estimate {
             self.wob_offset_n,
             self.top_drive_speed_rad_s,
             self.top_drive_torque_nm,
+            self.motor_speed_rad_s,
+            self.motor_torque_nm,
+            self.motor_differential_pressure_pa,
         ]
     }
 
