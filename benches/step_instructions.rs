@@ -1,6 +1,8 @@
 //! Instruction counts of 100 kernel steps (gungraun 0.20 under callgrind): N ∈ {32, 64, 128,
 //! 256} × solver {direct, node_iteration} × tool {on, off}, from the paper case after 0.5 s of
-//! simulated time (the set-up is not counted). Deterministic, so usable as a CI regression gate.
+//! simulated time (the set-up is not counted); and the direct solver with the top drive as a
+//! machine (`[top_drive] mode = "machine"`, driven by the set-point channel; issue 15 item 2).
+//! Deterministic, so usable as a CI regression gate.
 //!
 //! Needs valgrind and the runner at exactly the library's version:
 //! `cargo install gungraun-runner --version 0.20.0 --locked` (≈ 4 min), then
@@ -11,7 +13,7 @@ mod common;
 use std::hint::black_box;
 
 use common::Bench;
-use drilltwin::shared::config::Solver;
+use drilltwin::shared::config::{Solver, TopDriveMode};
 use gungraun::{library_benchmark, library_benchmark_group, main};
 
 /// Simulated warm-up before counting, s (shorter than criterion's 2 s: set-up runs under valgrind).
@@ -25,6 +27,9 @@ fn direct_on(n: u32) -> Bench {
 fn direct_off(n: u32) -> Bench {
     Bench::warmed(n, Solver::Direct, false, WARMUP_S)
 }
+fn direct_on_machine(n: u32) -> Bench {
+    Bench::warmed_with(n, Solver::Direct, true, WARMUP_S, TopDriveMode::Machine)
+}
 fn node_iteration_on(n: u32) -> Bench {
     Bench::warmed(n, Solver::NodeIteration, true, WARMUP_S)
 }
@@ -35,6 +40,7 @@ fn node_iteration_off(n: u32) -> Bench {
 #[library_benchmark]
 #[benches::direct_tool_on(args = [32, 64, 128, 256], setup = direct_on)]
 #[benches::direct_tool_off(args = [32, 64, 128, 256], setup = direct_off)]
+#[benches::direct_tool_on_top_drive_machine(args = [32, 128], setup = direct_on_machine)]
 #[benches::node_iteration_tool_on(args = [32, 64, 128, 256], setup = node_iteration_on)]
 #[benches::node_iteration_tool_off(args = [32, 64, 128, 256], setup = node_iteration_off)]
 fn steps_100(mut b: Bench) -> Bench {

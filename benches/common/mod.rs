@@ -3,8 +3,9 @@
 //! (rotating, stick–slip and tool pulses under way) rather than from the initial static state.
 
 use drilltwin::host::twin_any::{AnyTwin, TWIN_STACK_BYTES};
-use drilltwin::shared::config::{Config, Solver};
+use drilltwin::shared::config::{Config, Solver, TopDriveMode};
 use drilltwin::shared::units::{kn_to_n, rpm_to_rad_s};
+use drilltwin::shared::wire::Channels;
 use drilltwin::shared::{Estimate, SurfaceInput};
 
 /// A warmed-up twin and the constant surface input it is driven with.
@@ -13,6 +14,8 @@ pub struct Bench {
     omega: f64,
     w0: f64,
     tool_on: bool,
+    /// Send the speed set-point channel (the top drive as a machine follows it).
+    setpoint: bool,
     dt: f64,
     t: f64,
 }
@@ -24,6 +27,18 @@ impl Bench {
     /// converges, README: defaults). Built on a thread with a large stack (twins are
     /// constructed on the stack before they are boxed).
     pub fn warmed(elements: u32, solver: Solver, tool: bool, warmup_s: f64) -> Self {
+        Self::warmed_with(elements, solver, tool, warmup_s, TopDriveMode::Kinematic)
+    }
+
+    /// As [`Bench::warmed`], with the top drive in `mode` (as a machine it is driven by the
+    /// speed set-point channel at the same speed).
+    pub fn warmed_with(
+        elements: u32,
+        solver: Solver,
+        tool: bool,
+        warmup_s: f64,
+        mode: TopDriveMode,
+    ) -> Self {
         std::thread::Builder::new()
             .stack_size(TWIN_STACK_BYTES)
             .spawn(move || {
@@ -34,6 +49,7 @@ impl Bench {
                     cfg.sim.dt_s = 1e-4;
                 }
                 cfg.tool.enabled = tool;
+                cfg.top_drive.mode = mode;
                 let twin = AnyTwin::new(&cfg).expect("paper case is valid");
                 let dt = twin.dt();
                 let mut b = Bench {
@@ -41,6 +57,7 @@ impl Bench {
                     omega: rpm_to_rad_s(cfg.operation.surface_rpm),
                     w0: kn_to_n(cfg.operation.wob_kn),
                     tool_on: tool,
+                    setpoint: mode == TopDriveMode::Machine,
                     dt,
                     t: 0.0,
                 };
@@ -58,7 +75,11 @@ impl Bench {
     #[inline]
     pub fn step(&mut self) -> Estimate {
         self.t += self.dt;
-        let input = SurfaceInput::new(self.t, self.omega, self.w0, self.tool_on);
+        let mut input = SurfaceInput::new(self.t, self.omega, self.w0, self.tool_on);
+        if self.setpoint {
+            input.speed_setpoint_rad_s = self.omega;
+            input.valid = Channels(input.valid.0 | Channels::SPEED_SETPOINT);
+        }
         self.twin.step(std::hint::black_box(&input))
     }
 }

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 
 use super::args::ConfigArg;
+use crate::study::drives::{DriveOptions, drive_cases, drive_table};
 use crate::study::evaluate::{EvalOptions, cases, evaluate, table};
 
 /// Arguments of `drilltwin evaluate`.
@@ -46,11 +47,43 @@ pub struct Args {
     /// Write each case's time series (truth, estimator, open loop) as CSV into this folder.
     #[arg(long)]
     dump: Option<PathBuf>,
+    /// Instead: the top drive at 1 Hz (stiff PI, soft torque) and the mud motor against the
+    /// truth crate's (another model family), the twin's top drive as a machine and its motor
+    /// against the kinematic / motorless twin (`study::drives`).
+    #[arg(long)]
+    drives: bool,
 }
 
 /// Run it.
 pub fn run(a: Args) -> anyhow::Result<()> {
     let (cfg, _) = a.config.load_compiled()?;
+    if a.drives {
+        let o = DriveOptions {
+            duration_s: a.duration,
+            converge_s: a.converge,
+            elements: a.elements,
+            dt_s: a.dt,
+            seed: a.seed,
+            dump: a.dump.clone(),
+        };
+        let t0 = std::time::Instant::now();
+        let r = drive_cases(&cfg, &o)?;
+        println!("{}", drive_table(&r));
+        println!(
+            "drive cases: {} s each ({} s convergence), {} elements, dt {} s, seed {}, {:.0} s wall",
+            o.duration_s,
+            o.converge_s,
+            o.elements,
+            o.dt_s,
+            o.seed,
+            t0.elapsed().as_secs_f64()
+        );
+        if let Some(p) = a.json {
+            std::fs::write(&p, serde_json::to_string_pretty(&r)?)
+                .with_context(|| format!("cannot write {}", p.display()))?;
+        }
+        return Ok(());
+    }
     let o = EvalOptions {
         cases: a.cases,
         mismatch: !a.no_mismatch,

@@ -225,7 +225,7 @@ fn truth_base(nominal: &Config, c: &Case) -> Config {
 
 /// Run `cfg`'s twin on `samples` and return its estimate on the truth grid (one per truth
 /// sample from the first sample's time on).
-fn run_twin(
+pub(crate) fn run_twin(
     cfg: &Config,
     samples: &[SurfaceSample],
     n_truth: usize,
