@@ -1,7 +1,9 @@
 //! Instruction counts of 100 kernel steps (gungraun 0.20 under callgrind): N ∈ {32, 64, 128,
 //! 256} × solver {direct, node_iteration} × tool {on, off}, from the paper case after 0.5 s of
-//! simulated time (the set-up is not counted); and the paper case with the depth-of-cut bit law
-//! (examples/pdc.toml), tool off, at N = 32, 128 (direct) and 128 (node iteration). Deterministic, so usable as a CI regression gate.
+//! simulated time (the set-up is not counted); the paper case with the depth-of-cut bit law
+//! (examples/pdc.toml), tool off, at N = 32, 128 (direct) and 128 (node iteration); and the
+//! direct solver with the top drive as a machine (`[top_drive] mode = "machine"`, driven by the
+//! set-point channel; issue 15 item 2). Deterministic, so usable as a CI regression gate.
 //!
 //! Needs valgrind and the runner at exactly the library's version:
 //! `cargo install gungraun-runner --version 0.20.0 --locked` (≈ 4 min), then
@@ -26,6 +28,9 @@ fn direct_on(n: u32) -> Bench {
 fn direct_off(n: u32) -> Bench {
     Bench::warmed(n, Solver::Direct, false, WARMUP_S)
 }
+fn direct_on_machine(n: u32) -> Bench {
+    Bench::warmed_machine(n, Solver::Direct, true, WARMUP_S)
+}
 fn node_iteration_on(n: u32) -> Bench {
     Bench::warmed(n, Solver::NodeIteration, true, WARMUP_S)
 }
@@ -42,6 +47,7 @@ fn node_iteration_depth_of_cut_off(n: u32) -> Bench {
 #[library_benchmark]
 #[benches::direct_tool_on(args = [32, 64, 128, 256], setup = direct_on)]
 #[benches::direct_tool_off(args = [32, 64, 128, 256], setup = direct_off)]
+#[benches::direct_tool_on_top_drive_machine(args = [32, 128], setup = direct_on_machine)]
 #[benches::node_iteration_tool_on(args = [32, 64, 128, 256], setup = node_iteration_on)]
 #[benches::node_iteration_tool_off(args = [32, 64, 128, 256], setup = node_iteration_off)]
 #[benches::direct_depth_of_cut_tool_off(args = [32, 128], setup = direct_depth_of_cut_off)]

@@ -7,7 +7,7 @@ use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use drilltwin::kernel::{Config, SurfaceInput, Twin};
-use drilltwin::shared::config::Solver;
+use drilltwin::shared::config::{Solver, TopDriveMode};
 
 struct Counting;
 
@@ -43,12 +43,14 @@ fn ten_thousand_steps_allocate_nothing() {
         .stack_size(256 << 20)
         .spawn(|| {
             // Both solvers with the paper's bit law, and both with the depth-of-cut law (its
-            // bottom-hole profile is a fixed-size array inside the twin).
-            for (solver, depth_of_cut) in [
-                (Solver::Direct, false),
-                (Solver::NodeIteration, false),
-                (Solver::Direct, true),
-                (Solver::NodeIteration, true),
+            // bottom-hole profile is a fixed-size array inside the twin); the top drive as a
+            // machine (issue 15 item 2).
+            for (solver, depth_of_cut, mode) in [
+                (Solver::Direct, false, TopDriveMode::Kinematic),
+                (Solver::NodeIteration, false, TopDriveMode::Kinematic),
+                (Solver::Direct, true, TopDriveMode::Kinematic),
+                (Solver::NodeIteration, true, TopDriveMode::Kinematic),
+                (Solver::Direct, false, TopDriveMode::Machine),
             ] {
                 let mut cfg = Config::paper(true);
                 cfg.sim.elements = 64;
@@ -57,6 +59,7 @@ fn ten_thousand_steps_allocate_nothing() {
                     cfg.bit_rock.law = drilltwin::shared::config::BitLawKind::DepthOfCut;
                     cfg.operation.wob_amplitude_kn = 0.0;
                 }
+                cfg.top_drive.mode = mode;
                 let mut twin = Box::new(Twin::<64>::new(&cfg).unwrap());
                 // lateral DOFs live and in contact part of the time: the full code path
                 twin.perturb_lateral(20, [0.09, 0.0], [0.5, 0.0]);
@@ -74,7 +77,7 @@ fn ten_thousand_steps_allocate_nothing() {
                 assert!(acc > 0.0);
                 assert_eq!(
                     n, 0,
-                    "{solver:?} (depth of cut {depth_of_cut}): {n} allocations in 10^4 steps"
+                    "{solver:?} (depth of cut {depth_of_cut}, {mode:?}): {n} allocations in 10^4 steps"
                 );
             }
             // The counter does count: a Vec on this thread is seen.

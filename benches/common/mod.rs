@@ -3,8 +3,9 @@
 //! (rotating, stick–slip and tool pulses under way) rather than from the initial static state.
 
 use drilltwin::host::twin_any::{AnyTwin, TWIN_STACK_BYTES};
-use drilltwin::shared::config::{Config, Solver};
+use drilltwin::shared::config::{Config, Solver, TopDriveMode};
 use drilltwin::shared::units::{kn_to_n, rpm_to_rad_s};
+use drilltwin::shared::wire::Channels;
 use drilltwin::shared::{Estimate, SurfaceInput};
 
 /// A warmed-up twin and the constant surface input it is driven with.
@@ -13,6 +14,8 @@ pub struct Bench {
     omega: f64,
     w0: f64,
     tool_on: bool,
+    /// Send the speed set-point channel (the top drive as a machine follows it).
+    setpoint: bool,
     dt: f64,
     t: f64,
 }
@@ -34,6 +37,15 @@ impl Bench {
         Self::warmed_with(elements, solver, tool, warmup_s, |cfg| {
             cfg.bit_rock.law = drilltwin::shared::config::BitLawKind::DepthOfCut;
             cfg.operation.wob_amplitude_kn = 0.0;
+        })
+    }
+
+    /// [`Bench::warmed`] with the top drive as a machine, driven by the speed set-point channel
+    /// at the same speed (issue 15 item 2).
+    #[allow(dead_code)] // used by `step_instructions` only
+    pub fn warmed_machine(elements: u32, solver: Solver, tool: bool, warmup_s: f64) -> Self {
+        Self::warmed_with(elements, solver, tool, warmup_s, |cfg| {
+            cfg.top_drive.mode = TopDriveMode::Machine;
         })
     }
 
@@ -62,6 +74,7 @@ impl Bench {
                     omega: rpm_to_rad_s(cfg.operation.surface_rpm),
                     w0: kn_to_n(cfg.operation.wob_kn),
                     tool_on: tool,
+                    setpoint: cfg.top_drive.mode == TopDriveMode::Machine,
                     dt,
                     t: 0.0,
                 };
@@ -79,7 +92,11 @@ impl Bench {
     #[inline]
     pub fn step(&mut self) -> Estimate {
         self.t += self.dt;
-        let input = SurfaceInput::new(self.t, self.omega, self.w0, self.tool_on);
+        let mut input = SurfaceInput::new(self.t, self.omega, self.w0, self.tool_on);
+        if self.setpoint {
+            input.speed_setpoint_rad_s = self.omega;
+            input.valid = Channels(input.valid.0 | Channels::SPEED_SETPOINT);
+        }
         self.twin.step(std::hint::black_box(&input))
     }
 }

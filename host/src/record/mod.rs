@@ -63,8 +63,8 @@ pub const MAGIC: [u8; 8] = *b"DTWINREC";
 /// ([`Record::Estimate`]), so `replay` aligns estimates by it and a lost record cannot shift the
 /// comparison; 6 = input records of `SurfaceSample` v2 (block position, hole depth, speed
 /// set-point, standpipe pressure) and a config with the WOB feed (`operation.wob_feed_*`); 7 =
-/// estimate records with the operating state and pumps codes (`Estimate` v3) and a config with
-/// `[rig]` and `tool.min_flow_l_min`.
+/// estimate records with the operating state and pumps codes, the top-drive and the motor fields
+/// (`Estimate` v3) and a config with `[rig]`, `tool.min_flow_l_min`, `[top_drive]` and `[motor]`.
 pub const FORMAT_VERSION: u16 = 7;
 /// The oldest format whose header layout this build still parses: 1 (no runner options).
 /// Versions 1 to 6 parse but are refused ([`RecordError::UnsupportedVersion`]): their records

@@ -7,6 +7,9 @@
 //! set-points that the top drive and the bit see. In an operating state known not to be on
 //! bottom on the hook (`crate::operation`: off bottom, tripping, in slips) the innovations are
 //! not used (adaptation frozen); the measured hook load is taken less `rig.block_weight_kn`.
+//! The torque innovation is taken against the
+//! twin's motor torque (`Estimate::top_drive_torque_nm`): with the top drive as a machine it
+//! includes J_TD·θ̈, as the rig's torque from motor current does (issue 15 item 2).
 
 use drilltwin_shared::wire::{Health, OperatingState};
 
@@ -46,7 +49,9 @@ impl<const N: usize> Twin<N> {
         self.estimator.update(
             torque,
             hook,
-            self.estimate.surface_torque_nm,
+            // the twin's torque as the rig measures it: the motor's T_string + J_TD·θ̈ with the
+            // top drive as a machine, the surface torque (the same value) with a kinematic top
+            self.estimate.top_drive_torque_nm,
             self.estimate.hook_load_n,
             self.buoyed_weight,
             match self.model.cut {

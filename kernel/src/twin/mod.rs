@@ -10,12 +10,16 @@
 //! 2. **estimator** (`correct.rs`) — the online estimator's innovations (docs/estimation.md),
 //!    and its corrections applied: friction scales written into the model, the top-speed
 //!    correction and the WOB offset;
-//! 3. **top drive** (`boundary.rs`) — the top speed is piecewise constant per step: the relative
+//! 3. **top drive** (`drive.rs`, `boundary.rs`) — the top's speed for the step: the measured
+//!    one (kinematic, MODEL.md §3.1) or the top drive's as a machine ([`crate::top_drive`],
+//!    `[top_drive] mode = "machine"`, driven by the speed set-point); it is piecewise constant
+//!    per step either way: the relative
 //!    twist rates jump by −ΔΩ so that absolute speeds stay continuous (MODEL.md §3.1 twist
 //!    formulation); the clock, the top angle and the boundary loads of the step;
 //! 4. **assemble** (`assemble.rs`) — refresh the geometric stiffness K_N once per step (§2.3),
 //!    the effective lateral blocks, and the Newmark right-hand side R̂ (§7, eq. 13) with gravity,
 //!    fluid drag on the rigid rotation, eccentric mass (§1.4) and tool pulses (§5);
+//!    With a mud motor (`motor.rs`) its torque pair is added to the right-hand side;
 //! 5. **solve** (`solve/`) — bounded node iteration (§8) or direct block solve (§8.4), with bit
 //!    (§3.2, §4) and contact (§6) inside;
 //! 6. **update** (`update.rs`) — Newmark velocities and accelerations (eqs. 11–12);
@@ -38,7 +42,9 @@ mod assemble;
 mod boundary;
 mod correct;
 mod cut;
+mod drive;
 mod input;
+mod motor;
 mod output;
 mod recover;
 mod solve;
@@ -58,6 +64,7 @@ use crate::model::Model;
 use crate::newmark::Newmark;
 use crate::operation::{Classifier, RigParams};
 use crate::solver::V4;
+use crate::top_drive::{Drive, DriveParams};
 
 pub use input::{
     BLOCK_POSITION_RANGE_M, FLOW_ZERO_TOLERANCE_M3_S, MAX_DEPTH_M, MAX_FLOW_M3_S,
@@ -135,6 +142,15 @@ pub struct Twin<const N: usize> {
     mu_wall_applied: f64,
     /// Buoyed weight of the string G_b, N (the estimator's static axial balance).
     buoyed_weight: f64,
+    /// The top drive as a machine (`[top_drive] mode = "machine"`): its parameters (None: the
+    /// kinematic top), its state, and the top half-element's inertia it carries, kg·m².
+    drive_params: Option<DriveParams>,
+    drive: Drive,
+    drive_j_extra: f64,
+    /// The top is held (string in the slips): top speed 0 whatever the input ([`Twin::hold_top`]).
+    top_held: bool,
+    /// The mud motor (`[motor]`, `motor.rs`): its law and place in the chain.
+    motor: Option<motor::MotorPlace>,
     estimate: Estimate,
 }
 
@@ -147,7 +163,8 @@ impl<const N: usize> Twin<N> {
                 sections: 2,
             });
         }
-        let model = Model::<N>::new(cfg)?;
+        let mut model = Model::<N>::new(cfg)?;
+        let motor = motor::place(&mut model, cfg)?;
         let nm = Newmark::new(cfg.sim.dt_s, cfg.sim.newmark_gamma, cfg.sim.newmark_beta);
         let sys = System::assemble(&model, &nm);
         let zero_input = SurfaceInput::new(0.0, 0.0, model.wob, false);
@@ -197,9 +214,15 @@ impl<const N: usize> Twin<N> {
             mu_wall_nominal: cfg.contact.friction,
             mu_wall_applied: cfg.contact.friction,
             buoyed_weight: 0.0,
+            drive_params: None,
+            drive: Drive::default(),
+            drive_j_extra: 0.0,
+            top_held: false,
+            motor,
             estimate: Estimate::default(),
             model,
         };
+        twin.assemble_motor();
         twin.lateral_live = twin.sys.any_ecc;
         twin.buoyed_weight = twin.sys.top_gravity + twin.sys.gravity.iter().sum::<f64>();
         twin.calibrate_bit();
@@ -223,6 +246,7 @@ impl<const N: usize> Twin<N> {
             twin.sys.frozen_t[e] = twin.element_torque(e);
         }
         twin.refresh_lateral();
+        twin.init_drive(cfg, omega);
         twin.estimate = twin.make_estimate(0.0, 0, 0.0, Health(0));
         Ok(twin)
     }
@@ -234,8 +258,10 @@ impl<const N: usize> Twin<N> {
         let mut health = self.accept_input(input);
         self.classify();
         let (omega, w0) = self.apply_estimator(health);
+        let omega = self.top_speed(omega, &mut health);
         self.apply_boundary(omega, w0);
         self.assemble(&mut health);
+        self.motor_loads(&mut health);
         let (sweeps, residual) = self.solve(&mut health);
         self.update();
         self.output(omega, sweeps, residual, health)

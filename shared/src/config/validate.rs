@@ -436,6 +436,82 @@ impl Config {
             1.0e-3,
             3600.0,
         )?;
+        let d = &self.top_drive;
+        check(
+            k("top_drive.rated_torque_knm"),
+            d.rated_torque_knm,
+            0.1,
+            1.0e3,
+        )?;
+        check(k("top_drive.max_speed_rpm"), d.max_speed_rpm, 1.0, 1.0e3)?;
+        check(
+            k("top_drive.motor_inertia_kg_m2"),
+            d.motor_inertia_kg_m2,
+            0.0,
+            1.0e4,
+        )?;
+        check(k("top_drive.gear_ratio"), d.gear_ratio, 0.1, 100.0)?;
+        check(
+            k("top_drive.quill_inertia_kg_m2"),
+            d.quill_inertia_kg_m2,
+            0.0,
+            1.0e5,
+        )?;
+        // J_TD > 0: a massless drive would make the drive equation algebraic.
+        check(
+            k("top_drive.motor_inertia_kg_m2"),
+            d.inertia_kg_m2(),
+            1.0,
+            1.0e6,
+        )?;
+        check(
+            k("top_drive.speed_bandwidth_hz"),
+            d.speed_bandwidth_hz,
+            0.01,
+            100.0,
+        )?;
+        check(
+            k("top_drive.integral_corner_hz"),
+            d.integral_corner_hz,
+            0.0,
+            100.0,
+        )?;
+        check(
+            k("top_drive.soft_torque_frequency_hz"),
+            d.soft_torque_frequency_hz,
+            0.001,
+            10.0,
+        )?;
+        check(
+            k("top_drive.soft_torque_impedance_scale"),
+            d.soft_torque_impedance_scale,
+            0.01,
+            100.0,
+        )?;
+        let m = &self.motor;
+        if m.enabled {
+            // Inside the string, below its top element and at most at the bit.
+            check(
+                k("motor.height_above_bit_m"),
+                m.height_above_bit_m,
+                0.0,
+                0.5 * self.string_length_m(),
+            )?;
+            check(k("motor.rev_per_l"), m.rev_per_l, 1e-4, 10.0)?;
+            check(
+                k("motor.torque_per_pressure_nm_bar"),
+                m.torque_per_pressure_nm_bar,
+                1.0,
+                1e5,
+            )?;
+            check(k("motor.leakage_l_min_bar"), m.leakage_l_min_bar, 1e-3, 1e4)?;
+            check(
+                k("motor.max_differential_pressure_bar"),
+                m.max_differential_pressure_bar,
+                1.0,
+                1000.0,
+            )?;
+        }
         self.rig.validate()
     }
 }

@@ -141,6 +141,15 @@ impl Health {
     pub const CONTRADICTION_MASK: u32 =
         Self::BIT_BELOW_HOLE | Self::HOOK_BELOW_BLOCK | Self::NEGATIVE_FLOW | Self::DEPTH_JUMP;
 
+    /// A drive's input channel is missing this step: the top drive as a machine
+    /// (`[top_drive] mode = "machine"`) without the speed set-point (the measured surface speed
+    /// is the controller's set-point), or a mud motor (`[motor]`) without a flow value yet (the
+    /// motor is taken as stopped, no flow).
+    pub const DRIVE_INPUT_MISSING: u32 = 1 << 19;
+    /// A drive at its limit this step: the top drive's motor torque at the rated torque, or the
+    /// mud motor's differential pressure above its data sheet's maximum (stall region).
+    pub const DRIVE_AT_LIMIT: u32 = 1 << 20;
+
     /// Every bit that reports on the input rather than on the physics: a rejected value, and
     /// each held channel (time, speed, WOB, torque, hook load, tool, the rig-state channels).
     /// The contradictions ([`Self::CONTRADICTION_MASK`]) are reported apart.
@@ -216,6 +225,22 @@ pub struct Estimate {
     pub friction_scale: f64,
     /// Adapted WOB offset added to the WOB set-point, N.
     pub wob_offset_n: f64,
+    /// The twin's top (quill) speed this step, rad/s: with a kinematic top the measured speed
+    /// plus `speed_correction_rad_s`; with the top drive as a machine the drive's speed (plus
+    /// the same correction) — to compare with the measured `surface_speed_rad_s`.
+    pub top_drive_speed_rad_s: f64,
+    /// The twin's top-drive motor torque, N·m: with the top drive as a machine
+    /// T_string + J_TD·θ̈ (what a rig measures from motor current, to compare with the measured
+    /// torque); with a kinematic top `surface_torque_nm` (no drive inertia is modelled).
+    pub top_drive_torque_nm: f64,
+    /// Mud motor (`[motor]`): rotor speed relative to the stator, rad/s (0 without a motor).
+    /// The bit turns at the string's speed above the motor plus this.
+    pub motor_speed_rad_s: f64,
+    /// Mud motor: its torque on the rotor, N·m (0 without a motor).
+    pub motor_torque_nm: f64,
+    /// Mud motor: its differential pressure ΔP = T / k_T, Pa (0 without a motor): the standpipe
+    /// pressure rises by this over the off-bottom pressure.
+    pub motor_differential_pressure_pa: f64,
     /// Health bits ([`Health`]).
     pub health: Health,
     /// Sweeps (node iteration) or iterations (direct) used this step.
@@ -233,7 +258,7 @@ pub struct Estimate {
 }
 
 /// Number of `f64` fields of [`Estimate`].
-pub const ESTIMATE_F64_FIELDS: usize = 23;
+pub const ESTIMATE_F64_FIELDS: usize = 28;
 /// Number of integer fields of [`Estimate`]: `health`, `sweeps`, `stuck`, `estimator`,
 /// `operating_state`, `pumps`.
 pub const ESTIMATE_INT_FIELDS: usize = 6;
@@ -270,6 +295,11 @@ impl Estimate {
         "speed_correction_rad_s",
         "friction_scale",
         "wob_offset_n",
+        "top_drive_speed_rad_s",
+        "top_drive_torque_nm",
+        "motor_speed_rad_s",
+        "motor_torque_nm",
+        "motor_differential_pressure_pa",
         "health",
         "sweeps",
         "stuck",
@@ -305,6 +335,11 @@ impl Estimate {
             self.speed_correction_rad_s,
             self.friction_scale,
             self.wob_offset_n,
+            self.top_drive_speed_rad_s,
+            self.top_drive_torque_nm,
+            self.motor_speed_rad_s,
+            self.motor_torque_nm,
+            self.motor_differential_pressure_pa,
         ]
     }
 
