@@ -94,6 +94,7 @@ impl Cell for f64 {
         }
         let s = match precision(column) {
             Precision::Decimals(d) => format!("{:.*}", d, self),
+            Precision::Significant(_) if *self == 0.0 => return "0".to_string(),
             Precision::Significant(n) => return format!("{:.*e}", n.saturating_sub(1), self),
         };
         let s = if s.contains('.') {
@@ -284,6 +285,7 @@ mod tests {
         assert_eq!(precision("no_unit"), Decimals(6));
         assert_eq!(precision("residual_ratio"), Significant(3));
         assert_eq!(1.234_567e-7.cell("residual_ratio"), "1.23e-7");
+        assert_eq!(0.0.cell("residual_ratio"), "0");
     }
 
     #[test]
