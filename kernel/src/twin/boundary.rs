@@ -15,7 +15,6 @@
 //! flow channel, the flow is at or above its rated minimum).
 
 use super::{StepLoads, Twin};
-use crate::feed::FeedParams;
 use crate::loads::bit::Axial;
 
 impl<const N: usize> Twin<N> {
@@ -38,8 +37,12 @@ impl<const N: usize> Twin<N> {
         let v_before = self.feed.speed_m_s();
         let (w_feed, top_u, top_v) = match self.model.bit_axial {
             Axial::RockSpring { .. } => {
-                let (w_set, p) = self.feed_target(w0);
-                let lifting = p != self.feed_params;
+                let (w_set, lifting) = self.feed_target(w0);
+                let p = if lifting {
+                    self.lift_params
+                } else {
+                    self.feed_params
+                };
                 let out = match self.model.cut {
                     // The depth-of-cut law's rock moves: the top also follows the hole
                     // (`cut.rs`); off bottom the hole does not advance, so the lift mode's
@@ -102,7 +105,7 @@ impl<const N: usize> Twin<N> {
 }
 
 impl<const N: usize> Twin<N> {
-    /// The feed's target (as a feed WOB, N) and mode for this step (issue 14 item 2,
+    /// The feed's target (as a feed WOB, N) and whether it is the lift mode, for this step (issue 14 item 2,
     /// [`crate::feed`]). The measured bit depth is the block's: a rig derives it from the block
     /// position, blind to the string's stretch. So off bottom or in slips, with both depths
     /// known, the top follows the block: it stands `gap` above where it stood when last on
@@ -114,16 +117,16 @@ impl<const N: usize> Twin<N> {
     /// negative (the bit above the rock), then the WOB set-point `w0` takes over through the
     /// rate-bounded feed, from where the top stands. Without depths (the paper case) it is
     /// always the set-point.
-    fn feed_target(&self, w0: f64) -> (f64, FeedParams) {
+    fn feed_target(&self, w0: f64) -> (f64, bool) {
         let gap = self.classifier.gap_m();
         let c = self.feed_params.compliance_m_n;
         let off_bottom = self.classifier.state().off_bottom();
         if off_bottom && gap.is_finite() {
-            (self.lift_base_n - gap / c, self.lift_params)
+            (self.lift_base_n - gap / c, true)
         } else if self.feed.wob_n() < 0.0 && gap.is_finite() {
-            ((self.lift_base_n - gap / c).min(w0), self.lift_params)
+            ((self.lift_base_n - gap / c).min(w0), true)
         } else {
-            (w0, self.feed_params)
+            (w0, false)
         }
     }
 }

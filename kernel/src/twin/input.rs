@@ -48,15 +48,6 @@ pub const TIME_REANCHOR_STEPS: u32 = 64;
 /// `INPUT_REJECTED`: no flow is negative).
 pub const FLOW_ZERO_TOLERANCE_M3_S: f64 = 50.0 * drilltwin_shared::units::L_MIN;
 
-/// What became of a rig-state channel this step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Taken {
-    /// Valid and plausible: the new value.
-    Yes,
-    /// Not taken (missing, implausible or contradicting): held.
-    No,
-}
-
 impl<const N: usize> Twin<N> {
     /// Validate the input field by field against the model's limits and the channels against
     /// each other; update the held values.
@@ -132,90 +123,71 @@ impl<const N: usize> Twin<N> {
                 None
             }
         };
-        let held_rig = |taken: Taken, before: f64, h: &mut u32| {
-            if taken == Taken::No && before.is_finite() {
-                *h |= Health::HELD_RIG;
-            }
+        // A rig-state channel takes its candidate (valid, plausible, not contradicting), else
+        // holds its value, with HELD_RIG once it had one.
+        let store = |candidate: Option<f64>, slot: &mut f64, h: &mut u32| match candidate {
+            Some(v) => *slot = v,
+            None if slot.is_finite() => *h |= Health::HELD_RIG,
+            None => {}
         };
         // Hole depth first: the bit depth is checked against it.
-        let before = g.hole_depth_m;
-        let taken = match plausible(
+        let hole = plausible(
             Channels::HOLE_DEPTH,
             input.hole_depth_m,
             0.0,
             MAX_DEPTH_M,
             &mut h,
-        ) {
-            Some(v) => {
-                g.hole_depth_m = v;
-                Taken::Yes
-            }
-            None => Taken::No,
-        };
-        held_rig(taken, before, &mut h);
-        let before = g.bit_depth_m;
-        let taken = match plausible(Channels::DEPTH, input.bit_depth_m, 0.0, MAX_DEPTH_M, &mut h) {
+        );
+        store(hole, &mut g.hole_depth_m, &mut h);
+        let bit = match plausible(Channels::DEPTH, input.bit_depth_m, 0.0, MAX_DEPTH_M, &mut h) {
             Some(v) if g.hole_depth_m.is_finite() && v > g.hole_depth_m + rig.bit_below_hole_m => {
                 h |= Health::BIT_BELOW_HOLE;
-                Taken::No
+                None
             }
-            Some(v) if before.is_finite() && libm::fabs(v - before) > rig.max_depth_jump_m => {
+            Some(v)
+                if g.bit_depth_m.is_finite()
+                    && libm::fabs(v - g.bit_depth_m) > rig.max_depth_jump_m =>
+            {
                 self.depth_jump_steps = self.depth_jump_steps.saturating_add(1);
                 if self.depth_jump_steps > rig.depth_reanchor_steps {
                     log::warn!("drilltwin: bit depth re-anchored at {v} m after a jump");
                     self.depth_jump_steps = 0;
-                    g.bit_depth_m = v;
-                    Taken::Yes
+                    Some(v)
                 } else {
                     h |= Health::DEPTH_JUMP;
-                    Taken::No
+                    None
                 }
             }
             Some(v) => {
                 self.depth_jump_steps = 0;
-                g.bit_depth_m = v;
-                Taken::Yes
+                Some(v)
             }
-            None => Taken::No,
+            None => None,
         };
-        held_rig(taken, before, &mut h);
-        let before = g.block_position_m;
-        let taken = match plausible(
+        store(bit, &mut g.bit_depth_m, &mut h);
+        let block = plausible(
             Channels::BLOCK_POSITION,
             input.block_position_m,
             BLOCK_POSITION_RANGE_M.0,
             BLOCK_POSITION_RANGE_M.1,
             &mut h,
-        ) {
-            Some(v) => {
-                g.block_position_m = v;
-                Taken::Yes
-            }
-            None => Taken::No,
-        };
-        held_rig(taken, before, &mut h);
-        let before = g.flow_in_m3_s;
+        );
+        store(block, &mut g.block_position_m, &mut h);
         let flow = input.flow_in_m3_s;
-        let taken =
+        let flow =
             if valid.has(Channels::FLOW) && flow.is_finite() && flow < -FLOW_ZERO_TOLERANCE_M3_S {
                 h |= Health::NEGATIVE_FLOW | Health::INPUT_REJECTED;
-                Taken::No
+                None
             } else {
-                match plausible(
+                plausible(
                     Channels::FLOW,
                     flow,
                     -FLOW_ZERO_TOLERANCE_M3_S,
                     MAX_FLOW_M3_S,
                     &mut h,
-                ) {
-                    Some(v) => {
-                        g.flow_in_m3_s = v;
-                        Taken::Yes
-                    }
-                    None => Taken::No,
-                }
+                )
             };
-        held_rig(taken, before, &mut h);
+        store(flow, &mut g.flow_in_m3_s, &mut h);
         if let Some(v) = plausible(
             Channels::SPEED_SETPOINT,
             input.speed_setpoint_rad_s,
