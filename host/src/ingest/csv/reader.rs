@@ -615,6 +615,14 @@ pub fn sniff_delimiter(header: &[u8]) -> u8 {
     best.0
 }
 
+/// A units-row cell without the brackets or parentheses some exports put around it.
+fn strip_brackets(cell: &str) -> &str {
+    cell.strip_prefix('[')
+        .and_then(|c| c.strip_suffix(']'))
+        .or_else(|| cell.strip_prefix('(').and_then(|c| c.strip_suffix(')')))
+        .unwrap_or(cell)
+}
+
 /// Whether the first row under the header is a units row: no cell is a number or a date-time,
 /// and at least one cell is a unit of a physical quantity (`rpm`, `kN.m`, `klbf`, `m` …).
 fn is_units_row(record: &::csv::StringRecord, decimal_comma: bool) -> bool {
@@ -623,11 +631,7 @@ fn is_units_row(record: &::csv::StringRecord, decimal_comma: bool) -> bool {
         if parse_number(cell, decimal_comma).is_some() || parse_datetime(cell).is_some() {
             return false;
         }
-        let cell = cell
-            .strip_prefix('[')
-            .and_then(|c| c.strip_suffix(']'))
-            .or_else(|| cell.strip_prefix('(').and_then(|c| c.strip_suffix(')')))
-            .unwrap_or(cell);
+        let cell = strip_brackets(cell);
         if parse_unit(cell).is_ok_and(|u| u.quantity != Quantity::Dimensionless) {
             physical = true;
         }
@@ -639,13 +643,7 @@ fn is_units_row(record: &::csv::StringRecord, decimal_comma: bool) -> bool {
 /// is no unit (`date`, `hh:mm:ss`, empty) leaves the header as it is; a header that carries its
 /// own unit must agree with the row.
 fn with_unit_of_row(h: &str, cell: &str) -> Result<String, CsvError> {
-    let cell = cell.trim();
-    let cell = cell
-        .strip_prefix('[')
-        .and_then(|c| c.strip_suffix(']'))
-        .or_else(|| cell.strip_prefix('(').and_then(|c| c.strip_suffix(')')))
-        .unwrap_or(cell)
-        .trim();
+    let cell = strip_brackets(cell.trim()).trim();
     let Ok(row_unit) = parse_unit(cell) else {
         return Ok(h.to_string());
     };
