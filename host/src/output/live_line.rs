@@ -1,7 +1,8 @@
 //! The live status line on stderr (`drilltwin host`, `run`): time, the operating state and
 //! pumps (names from `drilltwin_shared::wire::OperatingState`), bit rpm, stick state,
 //! severity, the kernel's link state and the health bits seen since the last line (the rig
-//! channels' holds and contradictions among them, [`super::states::RIG_HEALTH`]), and, when
+//! channels' holds and contradictions among them and the drives' missing input or limit,
+//! [`super::states::RIG_HEALTH`]), and, when
 //! the estimator is out of reach, what [`super::reach`] says of it ("estimator out of reach:
 //! torque +15.0 kN·m above model, open loop"), throttled to every 250 ms on a terminal
 //! (rewritten in place) and every 5 s otherwise (one line each).
