@@ -236,4 +236,43 @@ fn synth_to_host_through_csv_and_through_wits0_on_stdin_then_replay_and_export()
             .unwrap()
             .starts_with("t_s,input_t_s,surface_rpm")
     );
+    // The recorded inputs, in the columns `host --input` reads back.
+    let mut e = Proc::spawn(
+        "export-inputs",
+        &[
+            "export",
+            &d("host-csv.rec"),
+            "--csv",
+            "--inputs",
+            "--out",
+            &d("in.csv"),
+        ],
+        None,
+    );
+    assert!(e.wait(T).success(), "{}", e.stderr_text());
+    // 10 s at 100 Hz: 1001 samples (the 10,000 estimates are the other records).
+    assert!(
+        e.stderr_text()
+            .contains("exported 1001 inputs (10000 other records"),
+        "{}",
+        e.stderr_text()
+    );
+    // Read back, they are the samples of the file the host was fed.
+    let read = |f: &str| -> Vec<drilltwin::shared::SurfaceSample> {
+        let opts = drilltwin::host::ingest::csv::CsvOptions::default();
+        drilltwin::host::ingest::csv::CsvSurfaceReader::from_path(std::path::Path::new(&d(f)), opts)
+            .unwrap()
+            .map(Result::unwrap)
+            .collect()
+    };
+    let (fed, exported) = (read("s.csv"), read("in.csv"));
+    assert_eq!(fed.len(), 1001);
+    assert_eq!(exported.len(), fed.len());
+    for (x, y) in exported.iter().zip(&fed) {
+        assert_eq!(x.valid, y.valid);
+        assert_eq!(x.source_time_s, y.source_time_s);
+        assert!((x.surface_speed_rad_s - y.surface_speed_rad_s).abs() < 1e-12);
+        assert!((x.surface_torque_nm - y.surface_torque_nm).abs() < 1e-9);
+        assert!((x.hook_load_n - y.hook_load_n).abs() < 1e-6);
+    }
 }

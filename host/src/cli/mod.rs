@@ -63,6 +63,7 @@ Examples:
   drilltwin host --instance rig1 --input rig.csv --out est.csv --record s.rec
   drilltwin replay s.rec                             re-run a recording; exit 1 if it differs
   drilltwin export --csv s.rec > est.csv             a recording's estimates as CSV
+  drilltwin export --csv --inputs s.rec > in.csv     its inputs, in columns `host --input` reads
   drilltwin completions bash > ~/.local/share/bash-completion/completions/drilltwin
 
 Logging: -v info, -vv debug, -vvv trace, -q errors only; without them RUST_LOG (default warn),

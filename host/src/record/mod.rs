@@ -49,7 +49,7 @@ mod reader;
 pub mod replay;
 mod writer;
 
-pub use export::{ExportSummary, export, export_csv};
+pub use export::{ExportSummary, INPUT_EXTRA_COLUMNS, export, export_csv, export_inputs_csv};
 pub use reader::{EstimateKey, RecordReader, Recording, read};
 pub use writer::{FlushPolicy, RecordWriter, Recorder};
 
@@ -87,6 +87,14 @@ pub const EV_ESTIMATE_GAP: u32 = 3;
 /// Recorded event: the kernel that serves the session after a reconnect runs with other runner
 /// options than the header's (the estimates after it follow those).
 pub const EV_RUNNER_CHANGED: u32 = 4;
+/// Recorded event: the input's time origin, the date-time of its first sample (`t_s` = Unix
+/// time of it, s; the estimates' `input_time_s` count from it). Written once, when an input
+/// with date-time stamps (an ISO time column) gives its first sample; followed by
+/// [`EV_TIME_OFFSET`]. `export --csv` echoes the estimates' absolute time from it.
+pub const EV_TIME_ORIGIN: u32 = 5;
+/// Recorded event: the UTC offset the input's date-times were written in (`t_s` = offset, s),
+/// right after [`EV_TIME_ORIGIN`].
+pub const EV_TIME_OFFSET: u32 = 6;
 
 /// The tool version written into recordings.
 pub fn tool_version() -> String {

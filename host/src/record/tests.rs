@@ -481,7 +481,7 @@ fn export_csv_in_display_units() {
     let text = String::from_utf8(out).unwrap();
     let mut rdr = ::csv::Reader::from_reader(text.as_bytes());
     let headers: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
-    assert_eq!(headers, Row::COLUMNS);
+    assert_eq!(headers, crate::output::csv::columns());
     let rows: Vec<::csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
     assert_eq!(rows.len(), 2);
     let col = |name: &str| Row::COLUMNS.iter().position(|c| *c == name).unwrap();
@@ -510,4 +510,65 @@ fn export_csv_in_display_units() {
         e.estimator, 0,
         "the test estimate must carry estimator bits"
     );
+}
+
+/// `export --inputs`: the recorded surface samples come back through the CSV reader as they
+/// were recorded — every channel, valid or empty, the time, at full precision.
+#[test]
+fn export_inputs_csv_reads_back_as_the_recorded_samples() {
+    use crate::ingest::Channel;
+    use crate::ingest::csv::{CsvOptions, CsvSurfaceReader, RIG_WRITER_COLUMNS};
+    let mut w = RecordWriter::new(Vec::new(), &header()).unwrap();
+    let mut recorded = Vec::new();
+    for i in 0..9u64 {
+        let mut s = sample(i);
+        // Every rig channel valid, but one channel missing in some samples.
+        s.valid = Channels(Channels::EVERY & !if i % 4 == 1 { Channels::WOB } else { 0 });
+        w.write(&Record::Input(s)).unwrap();
+        recorded.push(s);
+        w.write(&Record::Estimate {
+            seq: i,
+            estimate: estimate(i),
+        })
+        .unwrap();
+    }
+    let bytes = w.into_inner().unwrap();
+    let mut out = Vec::new();
+    let summary = export_inputs_csv(RecordReader::new(&bytes[..]).unwrap(), &mut out).unwrap();
+    assert_eq!((summary.inputs, summary.estimates), (9, 0));
+    assert_eq!(summary.other_records, 9);
+    let text = String::from_utf8(out).unwrap();
+    let head: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let expect: Vec<&str> = RIG_WRITER_COLUMNS
+        .iter()
+        .chain(INPUT_EXTRA_COLUMNS.iter())
+        .copied()
+        .collect();
+    assert_eq!(head, expect);
+    let back: Vec<SurfaceSample> = CsvSurfaceReader::new(text.as_bytes(), CsvOptions::default())
+        .unwrap()
+        .map(|r| r.unwrap())
+        .collect();
+    assert_eq!(back.len(), recorded.len());
+    for (b, r) in back.iter().zip(&recorded) {
+        assert_eq!(b.source_time_s, r.source_time_s);
+        for ch in Channel::ALL {
+            match (ch.get(b), ch.get(r)) {
+                (Some(x), Some(y)) => assert!(
+                    (x - y).abs() <= 1e-12 * y.abs().max(1.0),
+                    "{ch:?} sample {}: {x} read back, {y} recorded",
+                    r.seq
+                ),
+                (x, y) => assert_eq!(x.is_some(), y.is_some(), "{ch:?} sample {}", r.seq),
+            }
+        }
+    }
+    // The sequence numbers ride along in their own column.
+    let seq_col = head.iter().position(|c| *c == "input_seq").unwrap();
+    let seqs: Vec<u64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(seq_col).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(seqs, (0..9).collect::<Vec<u64>>());
 }
