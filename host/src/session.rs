@@ -20,7 +20,7 @@
 //!   per operating state and the held / contradicting rig channels ([`SessionSummary::states`],
 //!   [`crate::output::states`]).
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::fs::File;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -31,6 +31,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use drilltwin_shared::Config;
 use drilltwin_shared::wire::EstimateMsg;
+use time::OffsetDateTime;
 
 use crate::link::host_end::{HostEvent, HostHandler, HostOptions, HostReport};
 use crate::link::stepper::encode_config;
@@ -41,8 +42,8 @@ use crate::output::live_line::LiveLine;
 use crate::output::reach::ReachTally;
 use crate::output::states::StateTally;
 use crate::record::{
-    EV_ESTIMATE_GAP, EV_KERNEL_LOST, EV_RECONNECTED, EV_RUNNER_CHANGED, Header, Record, Recorder,
-    tool_version,
+    EV_ESTIMATE_GAP, EV_KERNEL_LOST, EV_RECONNECTED, EV_RUNNER_CHANGED, EV_TIME_OFFSET,
+    EV_TIME_ORIGIN, Header, Record, Recorder, tool_version,
 };
 use crate::source::{CountedSource, InjectedStats, Pull, SampleSource, SourceStats};
 use drilltwin_shared::wire::RunnerOptions;
@@ -202,6 +203,8 @@ struct RecSource<'a> {
     inner: &'a mut dyn CountedSource,
     rec: Shared<Rec>,
     seq: u64,
+    /// The input's time origin once its first sample is out (the estimate CSV's absolute time).
+    origin: Rc<Cell<Option<OffsetDateTime>>>,
 }
 
 impl SampleSource for RecSource<'_> {
@@ -210,6 +213,20 @@ impl SampleSource for RecSource<'_> {
         if let Pull::Sample(mut s) = p {
             s.seq = self.seq;
             self.seq += 1;
+            if self.origin.get().is_none()
+                && let Some(o) = self.inner.time_origin()
+            {
+                self.origin.set(Some(o));
+                let mut rec = self.rec.borrow_mut();
+                rec.put(&Record::Event {
+                    t_s: o.unix_timestamp_nanos() as f64 * 1e-9,
+                    code: EV_TIME_ORIGIN,
+                });
+                rec.put(&Record::Event {
+                    t_s: f64::from(o.offset().whole_seconds()),
+                    code: EV_TIME_OFFSET,
+                });
+            }
             self.rec.borrow_mut().put(&Record::Input(s));
             return Pull::Sample(s);
         }
@@ -219,6 +236,7 @@ impl SampleSource for RecSource<'_> {
 
 struct Out<'a> {
     csv: Option<EstimateCsv<File>>,
+    origin: Rc<Cell<Option<OffsetDateTime>>>,
     csv_error: Option<String>,
     rec: Shared<Rec>,
     extra: &'a mut dyn FnMut(&EstimateMsg),
@@ -244,6 +262,9 @@ impl HostHandler for Out<'_> {
         if let Some(l) = self.live.as_mut() {
             l.note(e.estimate.health.0);
             l.set_estimator(self.reach.live_text());
+        }
+        if let Some(w) = self.csv.as_mut() {
+            w.set_time_origin(self.origin.get());
         }
         if let Some(w) = self.csv.as_mut()
             && let Err(err) = w.write(&Row::from_estimate(&e.estimate))
@@ -372,8 +393,10 @@ pub fn run(
         ),
         None => None,
     };
+    let origin = Rc::new(Cell::new(None));
     let mut out = Out {
         csv,
+        origin: origin.clone(),
         csv_error: None,
         rec: rec.clone(),
         extra,
@@ -393,6 +416,7 @@ pub fn run(
         inner: source,
         rec: rec.clone(),
         seq: 0,
+        origin,
     };
     let t0 = Instant::now();
     let result = crate::link::host_end::run_host_source(&host, &mut src, &mut out, stop);

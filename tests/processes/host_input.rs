@@ -100,6 +100,7 @@ fn an_edr_export_with_a_units_row_and_a_clock_reset_is_read_and_reported() {
     let mapping = data("edr_mapping.toml");
     for (mode, passed, back) in [("segment", 40, 0), ("skip", 25, 15)] {
         let out = dir.path().join(format!("edr_{mode}.csv"));
+        let rec = dir.path().join(format!("edr_{mode}.rec"));
         let mut args = host_args(inst, &path, cfg, "max");
         args.extend([
             "--mapping",
@@ -108,6 +109,8 @@ fn an_edr_export_with_a_units_row_and_a_clock_reset_is_read_and_reported() {
             mode,
             "--out",
             out.to_str().unwrap(),
+            "--record",
+            rec.to_str().unwrap(),
         ]);
         let mut h = Proc::spawn(mode, &args, None);
         let status = h.wait(T);
@@ -147,8 +150,42 @@ fn an_edr_export_with_a_units_row_and_a_clock_reset_is_read_and_reported() {
                 "{err}"
             );
         }
-        let rows = std::fs::read_to_string(&out).unwrap().lines().count();
-        assert!(rows > 1, "{mode}: no estimates written");
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert!(text.lines().count() > 1, "{mode}: no estimates written");
+        // The rig's absolute time comes back on every estimate (issue 16 item 4): the input's
+        // first date-time plus the estimate's input time, in the last column.
+        let mut r = csv::Reader::from_reader(text.as_bytes());
+        let head = r.headers().unwrap().clone();
+        let col = |n: &str| head.iter().position(|c| c == n).unwrap();
+        assert_eq!(head.len() - 1, col("input_time_iso"));
+        assert_eq!(head.len() - 2, col("flags"));
+        for row in r.records().map(Result::unwrap) {
+            let t: f64 = row[col("input_t_s")].parse().unwrap();
+            let iso = &row[col("input_time_iso")];
+            let ms = (t * 1000.0).round() as i64;
+            let want = format!(
+                "2024-03-01T12:{:02}:{:02}.{:03}+00:00",
+                ms / 60_000,
+                ms / 1000 % 60,
+                ms % 1000
+            );
+            assert_eq!(iso, want, "{mode}: input_t_s {t}");
+        }
+        // One session, one truth: the recording's export is the `--out` file, byte for byte.
+        let exported = dir.path().join(format!("edr_{mode}_export.csv"));
+        let mut e = Proc::spawn(
+            "export",
+            &[
+                "export",
+                rec.to_str().unwrap(),
+                "--csv",
+                "--out",
+                exported.to_str().unwrap(),
+            ],
+            None,
+        );
+        assert!(e.wait(T).success(), "{}", e.stderr_text());
+        assert_eq!(std::fs::read_to_string(&exported).unwrap(), text, "{mode}");
     }
     k.term();
     assert!(k.wait(T).success(), "{}", k.stderr_text());

@@ -82,7 +82,10 @@ fn hundred_thousand_samples_end_to_end_bit_identical_to_in_process() {
     // and `timeseries.csv` (the same names for the same data: `t_s` the twin's time,
     // `input_t_s` the rig time).
     let mut csv_out = csv::Reader::from_path(&out).unwrap();
-    assert_eq!(csv_out.headers().unwrap(), &Row::COLUMNS[..]);
+    assert_eq!(
+        csv_out.headers().unwrap(),
+        &drilltwin::host::output::csv::columns()[..]
+    );
     let rows: Vec<Row> = csv_out.deserialize().map(|x| x.unwrap()).collect();
     assert_eq!(rows.len(), want.len());
     // Each row is its estimate written at the columns' precision (output::columns::precision),

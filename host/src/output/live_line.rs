@@ -69,22 +69,22 @@ impl LiveLine {
             };
         let est = &e.estimate;
         let mut health = String::new();
-        for (bit, name) in [
-            (Health::NOT_CONVERGED, " unconverged"),
-            (Health::STATE_RECOVERED, " recovered"),
-            (Health::INPUT_REJECTED, " input-rejected"),
-            (Health::HELD_SPEED, " held-speed"),
-            // the severity shown is over a window that is still filling (start, recovery)
-            (Health::SEVERITY_WINDOW_FILLING, " severity-filling"),
-        ] {
-            if self.health & bit != 0 {
-                health.push_str(name);
-            }
-        }
-        for (bit, name) in super::states::RIG_HEALTH {
+        // The solver's and the input's bits a person must see (the severity shown is over a
+        // window that is still filling at the start and after a recovery), then the rig
+        // channels' and drives'; names from the one table (`Health::NAMES`).
+        for bit in [
+            Health::NOT_CONVERGED,
+            Health::STATE_RECOVERED,
+            Health::INPUT_REJECTED,
+            Health::HELD_SPEED,
+            Health::SEVERITY_WINDOW_FILLING,
+        ]
+        .into_iter()
+        .chain(super::states::RIG_HEALTH)
+        {
             if self.health & bit != 0 {
                 health.push(' ');
-                health.push_str(name);
+                health.push_str(Health::name(bit));
             }
         }
         let mut text = format!(

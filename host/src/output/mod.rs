@@ -8,6 +8,7 @@
 
 pub mod columns;
 pub mod csv;
+pub mod flags;
 pub mod live_line;
 pub mod reach;
 pub mod states;

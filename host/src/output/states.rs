@@ -6,17 +6,17 @@
 use drilltwin_shared::Health;
 use drilltwin_shared::wire::{Estimate, OperatingState, Pumps};
 
-/// The rig-channel and drive health bits and their names (live line and summary): the held
-/// and contradicting rig channels (bits 13–17) and the top drive / mud motor's missing input or
-/// limit (bits 19–20).
-pub const RIG_HEALTH: [(u32, &str); 7] = [
-    (Health::BIT_BELOW_HOLE, "bit-below-hole"),
-    (Health::HOOK_BELOW_BLOCK, "hook-below-block"),
-    (Health::NEGATIVE_FLOW, "negative-flow"),
-    (Health::DEPTH_JUMP, "depth-jump"),
-    (Health::HELD_RIG, "held-rig"),
-    (Health::DRIVE_INPUT_MISSING, "drive-input-missing"),
-    (Health::DRIVE_AT_LIMIT, "drive-at-limit"),
+/// The rig-channel and drive health bits the live line and the summary count (names from the
+/// one table, [`Health::name`]): the held and contradicting rig channels (bits 13–17) and the
+/// top drive / mud motor's missing input or limit (bits 19–20).
+pub const RIG_HEALTH: [u32; 7] = [
+    Health::BIT_BELOW_HOLE,
+    Health::HOOK_BELOW_BLOCK,
+    Health::NEGATIVE_FLOW,
+    Health::DEPTH_JUMP,
+    Health::HELD_RIG,
+    Health::DRIVE_INPUT_MISSING,
+    Health::DRIVE_AT_LIMIT,
 ];
 
 /// Time per state and the rig-channel flags over a session.
@@ -49,7 +49,7 @@ impl StateTally {
         self.last_state = e.operating_state;
         let p = usize::from(Pumps::from_code(e.pumps).code());
         self.pumps[p] += 1;
-        for (n, (bit, _)) in self.flagged.iter_mut().zip(RIG_HEALTH) {
+        for (n, bit) in self.flagged.iter_mut().zip(RIG_HEALTH) {
             if e.health.has(bit) {
                 *n += 1;
             }
@@ -89,7 +89,7 @@ impl StateTally {
             .iter()
             .zip(self.flagged)
             .filter(|(_, c)| *c > 0)
-            .map(|((_, name), c)| format!("{name} {c}"))
+            .map(|(bit, c)| format!("{} {c}", Health::name(*bit)))
             .collect();
         Some(format!(
             "operating states: {}; {}; rig channels held/contradicting, drives: {} (estimates)",

@@ -247,6 +247,9 @@ impl<S: CountedSource> CountedSource for FaultySource<S> {
     fn input_report(&self) -> Vec<String> {
         self.inner.input_report()
     }
+    fn time_origin(&self) -> Option<time::OffsetDateTime> {
+        self.inner.time_origin()
+    }
 }
 
 #[cfg(test)]

@@ -325,6 +325,8 @@ pub fn csv_source(
         );
     };
     let tb = opts.time_back;
+    // Known from the first row on: the date-time it was stamped with (ISO time column).
+    let origin = it.r.time_origin();
     Ok(Box::new(
         PacedSource::new(
             std::iter::once(first).chain(it),
@@ -335,7 +337,8 @@ pub fn csv_source(
             rep.lock()
                 .map(|g| cell_report(&label, &g.counts, g.time_back_rows, tb))
                 .unwrap_or_default()
-        })),
+        }))
+        .with_time_origin(origin),
     ))
 }
 

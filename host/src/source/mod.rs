@@ -177,6 +177,13 @@ pub trait CountedSource: SampleSource {
     fn input_report(&self) -> Vec<String> {
         Vec::new()
     }
+
+    /// The input's time origin when its time stamps are date-times (an ISO time column): the
+    /// date-time of its first sample, from which the samples' `source_time_s` count. `None`
+    /// for inputs timed in seconds (and by default).
+    fn time_origin(&self) -> Option<time::OffsetDateTime> {
+        None
+    }
 }
 
 impl<T: SampleSource + ?Sized> SampleSource for Box<T> {
@@ -191,6 +198,9 @@ impl<T: CountedSource + ?Sized> CountedSource for Box<T> {
     }
     fn input_report(&self) -> Vec<String> {
         (**self).input_report()
+    }
+    fn time_origin(&self) -> Option<time::OffsetDateTime> {
+        (**self).time_origin()
     }
 }
 

@@ -45,6 +45,7 @@ pub struct PacedSource<I> {
     stats: SourceStats,
     parse_rejects: Box<dyn Fn() -> u64>,
     report: Option<Box<dyn Fn() -> Vec<String>>>,
+    time_origin: Option<time::OffsetDateTime>,
     done: bool,
 }
 
@@ -60,6 +61,7 @@ impl<I: Iterator<Item = SurfaceSample>> PacedSource<I> {
             stats: SourceStats::default(),
             parse_rejects,
             report: None,
+            time_origin: None,
             done: false,
         }
     }
@@ -68,6 +70,13 @@ impl<I: Iterator<Item = SurfaceSample>> PacedSource<I> {
     #[must_use]
     pub fn with_report(mut self, report: Box<dyn Fn() -> Vec<String>>) -> Self {
         self.report = Some(report);
+        self
+    }
+
+    /// The input's time origin ([`CountedSource::time_origin`]).
+    #[must_use]
+    pub fn with_time_origin(mut self, origin: Option<time::OffsetDateTime>) -> Self {
+        self.time_origin = origin;
         self
     }
 }
@@ -123,6 +132,9 @@ impl<I: Iterator<Item = SurfaceSample>> CountedSource for PacedSource<I> {
 
     fn input_report(&self) -> Vec<String> {
         self.report.as_ref().map(|r| r()).unwrap_or_default()
+    }
+    fn time_origin(&self) -> Option<time::OffsetDateTime> {
+        self.time_origin
     }
 }
 

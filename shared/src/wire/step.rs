@@ -166,6 +166,54 @@ impl Health {
     pub const fn has(self, bit: u32) -> bool {
         self.0 & bit != 0
     }
+
+    /// Every bit's short name, in bit order: the `flags` text column of the estimate CSVs,
+    /// the live line and the session summary name the bits from here; docs/flags.md is
+    /// generated from this list and the bits' doc comments above (the host's `output::flags`
+    /// tests fail when a bit is defined without a name here, or the docs drift).
+    pub const NAMES: [(u32, &'static str); 20] = [
+        (Self::INPUT_REJECTED, "input-rejected"),
+        (Self::NOT_CONVERGED, "not-converged"),
+        (Self::STATE_RECOVERED, "state-recovered"),
+        (Self::HELD_TIME, "held-time"),
+        (Self::HELD_SPEED, "held-speed"),
+        (Self::HELD_WOB, "held-wob"),
+        (Self::HELD_TORQUE, "held-torque"),
+        (Self::HELD_HOOK_LOAD, "held-hook-load"),
+        (Self::HELD_TOOL, "held-tool"),
+        (Self::BIT_OFF_BOTTOM, "bit-off-bottom"),
+        (Self::CONTACT, "contact"),
+        (Self::SEVERITY_WINDOW_FILLING, "severity-window-filling"),
+        (Self::ESTIMATOR_OPEN_LOOP, "estimator-open-loop"),
+        (Self::BIT_BELOW_HOLE, "bit-below-hole"),
+        (Self::HOOK_BELOW_BLOCK, "hook-below-block"),
+        (Self::NEGATIVE_FLOW, "negative-flow"),
+        (Self::DEPTH_JUMP, "depth-jump"),
+        (Self::HELD_RIG, "held-rig"),
+        (Self::DRIVE_INPUT_MISSING, "drive-input-missing"),
+        (Self::DRIVE_AT_LIMIT, "drive-at-limit"),
+    ];
+
+    /// The short name of one bit ([`Self::NAMES`]); `"unnamed"` for a bit without one.
+    pub const fn name(bit: u32) -> &'static str {
+        let mut i = 0;
+        while i < Self::NAMES.len() {
+            if Self::NAMES[i].0 == bit {
+                return Self::NAMES[i].1;
+            }
+            i += 1;
+        }
+        "unnamed"
+    }
+
+    /// The names of the bits set, in bit order (an unnamed set bit is left out; the number
+    /// stays in the `health_bits` column).
+    pub fn names(self) -> impl Iterator<Item = &'static str> {
+        Self::NAMES
+            .iter()
+            .filter(move |(bit, _)| self.0 & bit != 0)
+            .map(|(_, name)| *name)
+    }
 }
 
 /// The twin's estimate after one step (SI units).
@@ -421,6 +469,36 @@ impl EstimatorFlags {
     /// The out-of-reach reason code of the flags `bits` (0 in reach).
     pub const fn reach_reason(bits: u8) -> u8 {
         (bits & Self::REACH_REASON_MASK) >> Self::REACH_REASON_SHIFT
+    }
+
+    /// Every single-bit flag's short name, in bit order (as [`Health::NAMES`]; the reason
+    /// code's names are [`Self::REACH_NAMES`]).
+    pub const NAMES: [(u8, &'static str); 6] = [
+        (Self::ENABLED, "estimator-enabled"),
+        (Self::POOR_QUALITY, "poor-quality"),
+        (Self::TORQUE_UNUSED, "torque-unused"),
+        (Self::HOOK_UNUSED, "hook-unused"),
+        (Self::SATURATED, "correction-saturated"),
+        (Self::OUT_OF_REACH, "out-of-reach"),
+    ];
+
+    /// The reason codes' short names (index: code).
+    pub const REACH_NAMES: [&'static str; 4] = [
+        "in-reach",
+        "torque-above-model",
+        "torque-below-model",
+        "speed-correction-saturated",
+    ];
+
+    /// The names of the flags set in `bits`, in bit order, then the out-of-reach reason
+    /// (`reach-torque-above-model`, …) when there is one.
+    pub fn names(bits: u8) -> impl Iterator<Item = &'static str> {
+        let reason = Self::reach_reason(bits) as usize;
+        Self::NAMES
+            .iter()
+            .filter(move |(bit, _)| bits & bit != 0)
+            .map(|(_, name)| *name)
+            .chain((reason != 0).then(|| Self::REACH_NAMES[reason]))
     }
 }
 
