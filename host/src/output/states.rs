@@ -1,20 +1,22 @@
 //! What a person sees of the rig's operating state (issue 14 item 2; kernel `operation`,
 //! docs/operating-states.md): the live line's state name and pumps, and the session summary's
-//! time per state, the held and contradicting channels (`Health` bits 13–17) and the drives'
-//! missing input or limit (bits 19–20), counted over the estimates. Names from the one table, `drilltwin_shared::wire::{OperatingState, Pumps}`.
+//! time per state, the held and contradicting channels (`Health` bits 13–17), a string length
+//! the twin refused to re-mesh to (bit 18) and the drives' missing input or limit (bits 19–20),
+//! counted over the estimates. Names from the one table, `drilltwin_shared::wire::{OperatingState, Pumps}`.
 
 use drilltwin_shared::Health;
 use drilltwin_shared::wire::{Estimate, OperatingState, Pumps};
 
 /// The rig-channel and drive health bits and their names (live line and summary): the held
-/// and contradicting rig channels (bits 13–17) and the top drive / mud motor's missing input or
-/// limit (bits 19–20).
-pub const RIG_HEALTH: [(u32, &str); 7] = [
+/// and contradicting rig channels (bits 13–17), a refused string length (bit 18) and the top
+/// drive / mud motor's missing input or limit (bits 19–20).
+pub const RIG_HEALTH: [(u32, &str); 8] = [
     (Health::BIT_BELOW_HOLE, "bit-below-hole"),
     (Health::HOOK_BELOW_BLOCK, "hook-below-block"),
     (Health::NEGATIVE_FLOW, "negative-flow"),
     (Health::DEPTH_JUMP, "depth-jump"),
     (Health::HELD_RIG, "held-rig"),
+    (Health::STRING_LENGTH_REFUSED, "string-length-refused"),
     (Health::DRIVE_INPUT_MISSING, "drive-input-missing"),
     (Health::DRIVE_AT_LIMIT, "drive-at-limit"),
 ];

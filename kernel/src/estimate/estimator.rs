@@ -428,6 +428,22 @@ impl Estimator {
         self.reset_bookkeeping();
     }
 
+    /// The twin's string was re-meshed to a new length (issue 14 item 3, `twin/remesh.rs`), its
+    /// buoyed weight G_b changed by `d_weight_n` (N): what was learned is carried across — the
+    /// friction scales s, s_w and the WOB offset ΔW stay as they are. ΔW is read as
+    /// G_b − H̄ − W_set, so the hook-load low-pass H̄ is shifted by the weight change (the
+    /// longer string hangs heavier by as much) and the offset reads the same; the injection
+    /// restarts, as after a state recovery (the twin restarts from a static state). A
+    /// non-finite `d_weight_n` shifts nothing.
+    pub fn carry_across_remesh(&mut self, d_weight_n: f64) {
+        if let Some((h1, h2)) = self.hook_lp
+            && d_weight_n.is_finite()
+        {
+            self.hook_lp = Some((h1 + d_weight_n, h2 + d_weight_n));
+        }
+        self.reset_injection();
+    }
+
     /// ψ = ψ_hp = 0: the restore starts from no angle error.
     fn reset_bookkeeping(&mut self) {
         self.psi = 0.0;

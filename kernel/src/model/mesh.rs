@@ -48,6 +48,15 @@ impl Mesh {
         })
     }
 
+    /// Does this mesh give `sections` sections at least one element each and `elements`
+    /// elements in all?
+    pub fn fits(&self, sections: usize, elements: usize) -> bool {
+        self.sections == sections
+            && sections <= MAX_SECTIONS
+            && self.counts[..sections].iter().all(|&c| c >= 1)
+            && self.counts.iter().map(|&c| c as usize).sum::<usize>() == elements
+    }
+
     /// Section index of element `e` (0 = top element), or `None` past the end.
     pub fn section_of(&self, e: usize) -> Option<usize> {
         let mut acc = 0usize;
@@ -90,5 +99,7 @@ mod tests {
         assert_eq!(m.section_of(127), Some(secs.len() - 1));
         assert_eq!(m.section_of(128), None);
         assert!(Mesh::build(&secs, 5, 24.0).is_none());
+        assert!(m.fits(secs.len(), 128));
+        assert!(!m.fits(secs.len(), 127) && !m.fits(secs.len() - 1, 128));
     }
 }

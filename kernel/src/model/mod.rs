@@ -109,6 +109,9 @@ pub struct Model<const N: usize> {
     pub wob: f64,
     /// Input plausibility limits (speed rad/s, WOB N, torque N·m, hook load N).
     pub limits: [f64; 4],
+    /// The elements per section ([`mesh`]): fixed from construction on, a re-mesh of the
+    /// string to a new length keeps it (`twin/remesh.rs`).
+    pub mesh: Mesh,
 }
 
 /// Annulus added-mass coefficient C_m = (D_h² + D²)/(D_h² − D²) (MODEL.md §1.2).
@@ -119,6 +122,14 @@ fn added_mass_coefficient(hole: f64, od: f64) -> f64 {
 impl<const N: usize> Model<N> {
     /// Build the model from a configuration; validates it first.
     pub fn new(cfg: &Config) -> Result<Self, ConfigError> {
+        Self::build(cfg, None)
+    }
+
+    /// Build the model from a configuration on a given distribution of the elements over the
+    /// sections (a re-mesh keeps the construction's, so that only element lengths change),
+    /// or, with `None`, the mesher's ([`Mesh::build`]). Validates the configuration first; a
+    /// mesh that does not fit its sections is refused like too few elements.
+    pub fn build(cfg: &Config, fixed: Option<Mesh>) -> Result<Self, ConfigError> {
         cfg.validate()?;
         if cfg.sim.elements as usize != N {
             return Err(ConfigError::ElementsMismatch {
@@ -127,11 +138,15 @@ impl<const N: usize> Model<N> {
             });
         }
         let secs = &cfg.string.sections;
-        let mesh =
-            Mesh::build(secs, N, cfg.string.bha_refinement).ok_or(ConfigError::TooFewElements {
-                elements: cfg.sim.elements,
-                sections: secs.len(),
-            })?;
+        let too_few = ConfigError::TooFewElements {
+            elements: cfg.sim.elements,
+            sections: secs.len(),
+        };
+        let mesh = match fixed {
+            Some(m) if m.fits(secs.len(), N) => m,
+            Some(_) => return Err(too_few),
+            None => Mesh::build(secs, N, cfg.string.bha_refinement).ok_or(too_few)?,
+        };
 
         let e_mod = cfg.material.youngs_modulus_gpa * GPA;
         let g_mod = e_mod / (2.0 * (1.0 + cfg.material.poisson_ratio));
@@ -294,6 +309,7 @@ impl<const N: usize> Model<N> {
                 knm_to_nm(cfg.input.max_surface_torque_knm),
                 kn_to_n(cfg.input.max_hook_load_kn),
             ],
+            mesh,
         })
     }
 

@@ -20,7 +20,7 @@
 //! and damping) and the first node's motion is lagged one step (a staggered coupling). The top
 //! half-element's inertia is added to J_TD.
 
-use drilltwin_shared::config::{Config, TopDriveMode};
+use drilltwin_shared::config::TopDriveMode;
 use drilltwin_shared::wire::{Channels, Health};
 
 use super::Twin;
@@ -30,13 +30,13 @@ use crate::top_drive::{Drive, DriveParams};
 impl<const N: usize> Twin<N> {
     /// Set up the top drive (machine mode) turning steadily at the initial top speed `omega`
     /// with the initial surface torque.
-    pub(super) fn init_drive(&mut self, cfg: &Config, omega: f64) {
-        if cfg.top_drive.mode != TopDriveMode::Machine {
+    pub(super) fn init_drive(&mut self, omega: f64) {
+        if self.cfg.top_drive.mode != TopDriveMode::Machine {
             return;
         }
         let e0 = &self.model.elem[0];
         let z = libm::sqrt(e0.gj * e0.rho_j);
-        let p = DriveParams::new(&cfg.top_drive, z, self.nm.dt);
+        let p = DriveParams::new(&self.cfg.top_drive, z, self.nm.dt);
         self.drive_j_extra = element::bar_mass(e0.rho_j, e0.length, self.model.consistent).0;
         self.omega = omega;
         self.drive = Drive::steady(&p, omega, self.surface_torque());

@@ -6,7 +6,10 @@
 //!    last good value of a rejected or missing channel, re-anchor the input clock; hold a
 //!    channel that contradicts another (bit below the hole, hook load below the block while
 //!    rotating, negative flow, a bit-depth jump); then the rig's operating state
-//!    (`crate::operation`) from the held channels;
+//!    (`crate::operation`) from the held channels; at the end of a slips period whose string
+//!    length (bit depth + block position) differs from the twin's, the re-mesh to it
+//!    (`remesh.rs`, issue 14 item 3: a stand added or laid down; the twin restarts from the
+//!    static state at the new length);
 //! 2. **estimator** (`correct.rs`) — the online estimator's innovations (docs/estimation.md),
 //!    and its corrections applied: friction scales written into the model, the top-speed
 //!    correction and the WOB offset;
@@ -47,6 +50,7 @@ mod input;
 mod motor;
 mod output;
 mod recover;
+mod remesh;
 mod solve;
 mod state;
 mod static_state;
@@ -71,6 +75,7 @@ pub use input::{
     MAX_STANDPIPE_PRESSURE_PA, TIME_REANCHOR_STEPS,
 };
 pub use recover::DIVERGED_ABS;
+pub use remesh::{MIN_PIPE_ELEMENT_M, RemeshError};
 pub use state::{LateralState, NodeState, Probe, ScalarState};
 pub(crate) use state::{StepLoads, System, Work};
 
@@ -151,6 +156,11 @@ pub struct Twin<const N: usize> {
     top_held: bool,
     /// The mud motor (`[motor]`, `motor.rs`): its law and place in the chain.
     motor: Option<motor::MotorPlace>,
+    /// The configuration the twin was built from, its top pipe section at the string length
+    /// of the last re-mesh: [`Twin::remesh`] rebuilds the model from it as construction does.
+    cfg: Config,
+    /// The re-mesh rule's state (`remesh.rs`).
+    remesh: remesh::Remesh,
     estimate: Estimate,
 }
 
@@ -219,36 +229,55 @@ impl<const N: usize> Twin<N> {
             drive_j_extra: 0.0,
             top_held: false,
             motor,
+            cfg: cfg.clone(),
+            remesh: remesh::Remesh::new(cfg),
             estimate: Estimate::default(),
             model,
         };
-        twin.assemble_motor();
-        twin.lateral_live = twin.sys.any_ecc;
-        twin.buoyed_weight = twin.sys.top_gravity + twin.sys.gravity.iter().sum::<f64>();
-        twin.calibrate_bit();
-        twin.rock_u = twin.rock_position(twin.model.wob);
-        twin.feed_params = FeedParams::new(
-            cfg.operation.wob_feed_time_constant_s,
-            kn_to_n(cfg.operation.wob_feed_rate_kn_s),
-            twin.top_to_rock_compliance(),
-            cfg.sim.dt_s,
-        );
-        twin.lift_params = FeedParams::lift(twin.top_to_rock_compliance(), cfg.sim.dt_s);
-        let (omega, wob) = match cfg.sim.initial {
-            Initial::Rest => (0.0, twin.model.wob),
-            Initial::Steady => (twin.model.surface_speed, twin.model.wob),
-        };
+        let (omega, _) = twin.initial_point();
         twin.last_good.surface_speed_rad_s = omega;
-        twin.set_static_state(omega, wob);
-        // Frozen geometric stiffness: the initial static tension and torque.
-        for e in 0..N {
-            twin.sys.frozen_n[e] = twin.element_force(e);
-            twin.sys.frozen_t[e] = twin.element_torque(e);
-        }
-        twin.refresh_lateral();
-        twin.init_drive(cfg, omega);
+        twin.settle();
+        twin.init_drive(omega);
         twin.estimate = twin.make_estimate(0.0, 0, 0.0, Health(0));
         Ok(twin)
+    }
+
+    /// The configured initial top speed (rad/s) and WOB (N): `sim.initial`.
+    fn initial_point(&self) -> (f64, f64) {
+        match self.cfg.sim.initial {
+            Initial::Rest => (0.0, self.model.wob),
+            Initial::Steady => (self.model.surface_speed, self.model.wob),
+        }
+    }
+
+    /// What construction computes from the model and its assembled system, for [`Twin::new`]
+    /// and [`Twin::remesh`] alike: the motor's dashpot, the buoyed weight, the static
+    /// compliance and the rock position, the feed's parameters, the static state at the
+    /// configured initial point with the frozen geometric stiffness taken there, and the
+    /// lateral blocks.
+    fn settle(&mut self) {
+        self.assemble_motor();
+        self.lateral_live = self.sys.any_ecc;
+        self.buoyed_weight = self.sys.top_gravity + self.sys.gravity.iter().sum::<f64>();
+        self.calibrate_bit();
+        self.rock_u = self.rock_position(self.model.wob);
+        let op = &self.cfg.operation;
+        let dt = self.nm.dt;
+        self.feed_params = FeedParams::new(
+            op.wob_feed_time_constant_s,
+            kn_to_n(op.wob_feed_rate_kn_s),
+            self.top_to_rock_compliance(),
+            dt,
+        );
+        self.lift_params = FeedParams::lift(self.top_to_rock_compliance(), dt);
+        let (omega, wob) = self.initial_point();
+        self.set_static_state(omega, wob);
+        // Frozen geometric stiffness: the initial static tension and torque.
+        for e in 0..N {
+            self.sys.frozen_n[e] = self.element_force(e);
+            self.sys.frozen_t[e] = self.element_torque(e);
+        }
+        self.refresh_lateral();
     }
 
     /// Advance the twin by one fixed time step with surface input `input`, and return the
@@ -257,6 +286,7 @@ impl<const N: usize> Twin<N> {
     pub fn step(&mut self, input: &SurfaceInput) -> Estimate {
         let mut health = self.accept_input(input);
         self.classify();
+        self.follow_string_length(&mut health);
         let (omega, w0) = self.apply_estimator(health);
         let omega = self.top_speed(omega, &mut health);
         self.apply_boundary(omega, w0);

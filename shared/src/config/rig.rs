@@ -66,6 +66,27 @@ pub struct Rig {
     /// A jumped bit depth that persists this long is taken as the new depth (a re-zeroed
     /// tracker), s. 1 s: 100 samples at 100 Hz, long past any one-sample spike.
     pub depth_jump_reanchor_s: f64,
+    /// The height of the string's top above the block-position reading, m: the string length
+    /// the rig gives is bit depth + block position + this (issue 14 item 3, the re-mesh at a
+    /// connection; kernel `twin/remesh.rs`). Negative when the block-position reference sits
+    /// above the quill's pin (the top of the string). 0 (default): the block position is the
+    /// string's top above the rig floor, as in the rig-day stream.
+    pub stick_up_offset_m: f64,
+    /// The twin re-meshes its string at the end of a slips period when the rig's string length
+    /// differs from its own by more than this, m. 0.5 m: far above the block and depth noise
+    /// (centimetres once low-passed) and below the shortest pipe added to a string (a pup
+    /// joint, ≈ 1.5 m; a stand is ≈ 28–30 m).
+    pub remesh_threshold_m: f64,
+    /// A slips period re-meshes the string only if it lasted at least this long, s. 5 s: a
+    /// connection or a trip's slips cycle takes ≥ 20 s (setting the slips alone ≈ 2 s), so a
+    /// shorter dip of the hook load to the block weight is not taken for one.
+    pub remesh_min_slips_s: f64,
+    /// The longest string the twin re-meshes to, as a multiple of the configured string length.
+    /// N is fixed, so the pipe elements grow with the string, and the error of the string's
+    /// first modes with the square of the element length (linear elements): 1.25 (default)
+    /// covers a bit run's 4–20 % growth, with pipe elements at most ≈ 1.3 times the configured
+    /// mesh's (≈ 1.6 times its modal error, estimated from the h² scaling, not measured).
+    pub max_string_length_ratio: f64,
 }
 
 impl Default for Rig {
@@ -84,6 +105,10 @@ impl Default for Rig {
             hook_below_block_tolerance_kn: 50.0,
             max_depth_jump_m: 30.0,
             depth_jump_reanchor_s: 1.0,
+            stick_up_offset_m: 0.0,
+            remesh_threshold_m: 0.5,
+            remesh_min_slips_s: 5.0,
+            max_string_length_ratio: 1.25,
         }
     }
 }
@@ -134,6 +159,30 @@ impl Rig {
             self.depth_jump_reanchor_s,
             0.0,
             600.0,
+        )?;
+        check(
+            k("rig.stick_up_offset_m"),
+            self.stick_up_offset_m,
+            -30.0,
+            30.0,
+        )?;
+        check(
+            k("rig.remesh_threshold_m"),
+            self.remesh_threshold_m,
+            0.01,
+            100.0,
+        )?;
+        check(
+            k("rig.remesh_min_slips_s"),
+            self.remesh_min_slips_s,
+            0.0,
+            3600.0,
+        )?;
+        check(
+            k("rig.max_string_length_ratio"),
+            self.max_string_length_ratio,
+            1.0,
+            10.0,
         )?;
         Ok(())
     }
