@@ -101,6 +101,23 @@ impl Bench {
     }
 }
 
+impl Bench {
+    /// Re-mesh the string to `length_m` (issue 14 item 3): a connection (+ a stand) or a trip
+    /// stand laid down (− one).
+    #[allow(dead_code)] // used by the re-mesh benchmarks only
+    pub fn remesh(&mut self, length_m: f64) {
+        self.twin
+            .remesh(std::hint::black_box(length_m))
+            .expect("a stand longer or shorter is within the limits");
+    }
+
+    /// The string's length, m.
+    #[allow(dead_code)] // used by the re-mesh benchmarks only
+    pub fn string_length_m(&self) -> f64 {
+        self.twin.string_length_m().0
+    }
+}
+
 /// The compiled sizes benchmarked.
 #[allow(dead_code)] // used by `step` only; gungraun needs literal arguments
 pub const SIZES: [u32; 4] = [32, 64, 128, 256];

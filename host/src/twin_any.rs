@@ -117,6 +117,16 @@ impl AnyTwin {
         each!(self, t => t.model().courant(t.dt()))
     }
 
+    /// Re-mesh the string to `length_m` (m; `Twin::remesh`, issue 14 item 3).
+    pub fn remesh(&mut self, length_m: f64) -> Result<(), drilltwin_kernel::twin::RemeshError> {
+        each!(self, t => t.remesh(length_m))
+    }
+
+    /// The string's length, m, and how many times it was re-meshed.
+    pub fn string_length_m(&self) -> (f64, u32) {
+        each!(self, t => (t.string_length_m(), t.remeshes()))
+    }
+
     /// In-memory size of the twin, bytes.
     pub fn size_bytes(&self) -> usize {
         match self {

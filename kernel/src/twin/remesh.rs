@@ -179,7 +179,11 @@ impl<const N: usize> Twin<N> {
     /// there (the module head): the top pipe section takes the change over its elements, the
     /// model and system are rebuilt as construction builds them, the bit keeps its clearance
     /// above the rock, the estimator its learned scales. Refused lengths leave the twin as it
-    /// was ([`RemeshError`]). Bounded, no allocation.
+    /// was ([`RemeshError`]). Bounded, no allocation. Never inlined: its temporaries (a model
+    /// and a system, as construction builds them) live in its own stack frame, not in
+    /// [`Twin::step`]'s, which only calls it at the end of a slips period.
+    #[cold]
+    #[inline(never)]
     pub fn remesh(&mut self, length_m: f64) -> Result<(), RemeshError> {
         if !length_m.is_finite() {
             return Err(RemeshError::NotFinite);
