@@ -492,6 +492,11 @@ fn refused_lengths_leave_the_twin_unchanged() {
         twin.step(&i);
     }
     let before = twin.clone();
+    println!(
+        "Twin<{N}>: {} bytes, of which the configuration copy {} bytes",
+        Twin::<N>::size_bytes(),
+        core::mem::size_of::<Config>()
+    );
     let l0 = c.string_length_m();
     let bha: f64 = c.string.sections[1..].iter().map(|s| s.length_m).sum();
     assert_eq!(twin.remesh(f64::NAN), Err(RemeshError::NotFinite));

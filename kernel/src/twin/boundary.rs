@@ -117,7 +117,7 @@ impl<const N: usize> Twin<N> {
     /// negative (the bit above the rock), then the WOB set-point `w0` takes over through the
     /// rate-bounded feed, from where the top stands. Without depths (the paper case) it is
     /// always the set-point.
-    fn feed_target(&self, w0: f64) -> (f64, bool) {
+    pub(super) fn feed_target(&self, w0: f64) -> (f64, bool) {
         let gap = self.classifier.gap_m();
         let c = self.feed_params.compliance_m_n;
         let off_bottom = self.classifier.state().off_bottom();

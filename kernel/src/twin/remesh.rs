@@ -30,10 +30,12 @@
 //! cannot pass): the twin keeps its string, flagged `Health::STRING_LENGTH_REFUSED` on every
 //! step until a slips period ends with a length it takes.
 //!
-//! **Carried across**: the feed's WOBs scale by C_old/C_new (C = the static compliance from the
-//! top to the rock), so every length they stand for is kept — the measured gap the lift mode
-//! follows, the stretch W_b·C it releases before the bit leaves bottom — and with it the bit's
-//! clearance above the rock ([`Twin::bit_clearance_m`]); the estimator's friction scales and WOB
+//! **Carried across**: in the lift mode (off bottom, the slips) the feed's WOBs scale by
+//! C_old/C_new (C = the static compliance from the top to the rock), so every length they stand
+//! for is kept — the measured gap the lift mode follows, the stretch W_b·C it releases before the
+//! bit leaves bottom — and with it the bit's clearance above the rock
+//! ([`Twin::bit_clearance_m`]); fed by the set-point (on bottom, a [`Twin::remesh`] called
+//! while drilling) the feed's WOB is a force, kept; the estimator's friction scales and WOB
 //! offset (`Estimator::carry_across_remesh`); time, steps, the top's angle, the held input and
 //! the classifier. Restarted: the Newmark state (the static state at the new length, at the top
 //! speed of the last step), the severity window, the estimator's injection, the top drive as a
@@ -219,6 +221,7 @@ impl<const N: usize> Twin<N> {
         // What is carried across, read before the rebuild.
         let c_old = self.feed_params.compliance_m_n;
         let w_feed = self.feed.wob_n();
+        let lifting = self.feed_target(0.0).1;
         let weight_old = self.buoyed_weight;
         let omega = self.omega;
 
@@ -227,9 +230,15 @@ impl<const N: usize> Twin<N> {
         self.motor = place;
         self.work = Work::zeros();
         self.settle();
-        // The feed's WOBs at the new compliance: the lengths they stand for are kept.
+        // In the lift mode the feed's WOBs stand for lengths (the measured gap, the stretch to
+        // release): scaled to the new compliance, they stand for the same ones. Fed by the
+        // set-point (on bottom) the feed's WOB is a force, and kept.
         let c_new = self.feed_params.compliance_m_n;
-        let k = if c_new > 0.0 { c_old / c_new } else { 1.0 };
+        let k = if lifting && c_new > 0.0 {
+            c_old / c_new
+        } else {
+            1.0
+        };
         let w = w_feed * k;
         self.lift_base_n *= k;
         self.feed = Feed::new(w);

@@ -133,9 +133,9 @@ impl Health {
     /// held. One bit for the four: the `Health` bits are shared out (13–18 are the operating
     /// states', 19–20 top drive / motor, 21–22 rig-data checks, 23 bit law).
     pub const HELD_RIG: u32 = 1 << 17;
-    /// The string length the rig gave at the end of a slips period (bit depth + block position
-    /// + `rig.stick_up_offset_m`) is one the twin cannot re-mesh to: shorter than its BHA with
-    /// a metre per pipe element, longer than `rig.max_string_length_ratio` × the configured
+    /// The string length the rig gave at the end of a slips period (the sum of bit depth, block
+    /// position and `rig.stick_up_offset_m`) is one the twin cannot re-mesh to: shorter than its
+    /// BHA with a metre per pipe element, longer than `rig.max_string_length_ratio` × the configured
     /// length, or one the configuration does not validate with. The twin keeps its string;
     /// set on every step until a slips period ends with a length it takes (kernel
     /// `twin/remesh.rs`, issue 14 item 3).
