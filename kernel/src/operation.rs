@@ -23,10 +23,23 @@
 //! 1. hook load ≤ block weight + slips margin → in slips;
 //! 2. on bottom (hole depth − bit depth ≤ tolerance; without the depths, surface WOB ≥
 //!    `rig.on_bottom_wob_kn`) → drilling if rotating, else sliding;
+//!    with `rig.correct_stretch` the gap is the bit's, not the block's (below);
 //! 3. |bit-depth speed| ≥ trip speed → tripping in (down) / out (up), rotating or not;
 //! 4. known to be off bottom, out of slips and not moving → rotating off bottom, or off bottom
 //!    still;
 //! 5. otherwise unknown.
+//!
+//! **The string's stretch** (`rig.correct_stretch`). A rig's bit depth is the pipe tally less the
+//! block height: it does not know that the string shortens by W·C when the bit carries W (C the
+//! string's static axial compliance, Σ L/(E·A); ≈ 6.8 µm/kN on the paper's string, 1.2 m at
+//! 180 kN), so on bottom it reads deeper than the bit by W·C, and the hole depth (the deepest
+//! bit depth) deeper than the true hole by W_h·C, W_h the WOB when it last advanced. Picking up,
+//! the bit leaves bottom only once the block has risen by W_h·C; tagging, the bit touches when
+//! the measured gap is still W_h·C. No fixed tolerance copes (W_h·C changes by 0.14 m between
+//! 160 and 180 kN, 1.4 s of a 0.1 m/s pick-up). With the correction the gap compared is the
+//! bit's: (hole − C(hole)·W_h) − (bit − C(bit)·W), W the filtered surface WOB (≥ 0), C(d) the
+//! configured string's compliance plus (d − its length)/(E·A) of its top section (the string
+//! grows by the stands added: C at the measured depth, not the configured length).
 //!
 //! What it cannot tell without a channel: no hook load → in slips is never recognised and a
 //! string standing still off bottom is unknown (it might be in slips); no bit depth → no
@@ -82,6 +95,14 @@ pub struct RigParams {
     pub depth_reanchor_steps: u32,
     /// Bandwidth ω of the bit-depth tracker, rad/s ([`TRACKER_BANDWIDTH_RAD_S`]).
     pub tracker_bandwidth_rad_s: f64,
+    /// Correct the depths for the string's stretch (`rig.correct_stretch`, module head).
+    pub correct_stretch: bool,
+    /// The configured string's static axial compliance Σ L/(E·A), m/N.
+    pub compliance_m_n: f64,
+    /// Compliance per metre of the top section, 1/(E·A), m/N per m.
+    pub compliance_per_m: f64,
+    /// The configured string's length, m.
+    pub string_length_m: f64,
     /// Step, s.
     pub dt: f64,
 }
@@ -98,7 +119,27 @@ impl RigParams {
                 0
             }
         };
+        let e = cfg.material.youngs_modulus_gpa * 1e9;
+        let per_m = |od_mm: f64, id_mm: f64| {
+            let (od, id) = (od_mm * 1e-3, id_mm * 1e-3);
+            let a = core::f64::consts::FRAC_PI_4 * (od * od - id * id);
+            if a > 0.0 && e > 0.0 {
+                1.0 / (e * a)
+            } else {
+                0.0
+            }
+        };
+        let sections = &cfg.string.sections;
+        let compliance_m_n = sections
+            .iter()
+            .map(|s| s.length_m * per_m(s.od_mm, s.id_mm))
+            .sum();
+        let compliance_per_m = sections.first().map_or(0.0, |s| per_m(s.od_mm, s.id_mm));
         Self {
+            correct_stretch: r.correct_stretch,
+            compliance_m_n,
+            compliance_per_m,
+            string_length_m: sections.iter().map(|s| s.length_m).sum(),
             block_weight_n: kn_to_n(r.block_weight_kn),
             slips_margin_n: kn_to_n(r.slips_margin_kn),
             on_bottom_m: r.on_bottom_tolerance_m,
@@ -229,6 +270,10 @@ pub struct Classifier {
     moving: bool,
     pumps_on: bool,
     tool_flow: bool,
+    /// The deepest hole depth seen, m (NaN before one), and the filtered surface WOB when it
+    /// last advanced, N (the stretch in the hole depth, `rig.correct_stretch`).
+    hole_max_m: f64,
+    wob_at_hole_n: f64,
     state: Debounced<OperatingState>,
     pumps: Debounced<Pumps>,
 }
@@ -256,6 +301,8 @@ impl Classifier {
             moving: false,
             pumps_on: false,
             tool_flow: false,
+            hole_max_m: f64::NAN,
+            wob_at_hole_n: 0.0,
             state: Debounced::new(OperatingState::Unknown),
             pumps: Debounced::new(Pumps::Unknown),
         }
@@ -277,8 +324,19 @@ impl Classifier {
         if slips_known {
             self.in_slips = below(self.in_slips, hook - p.block_weight_n, p.slips_margin_n, h);
         }
+        if c.hole_depth_m.is_finite() && !(c.hole_depth_m <= self.hole_max_m) {
+            self.hole_max_m = c.hole_depth_m;
+            self.wob_at_hole_n = if wob.is_finite() { wob.max(0.0) } else { 0.0 };
+        }
         let bottom_known = if hole.is_finite() && self.depth.is_finite() {
-            self.on_bottom = below(self.on_bottom, hole - self.depth, p.on_bottom_m, h);
+            let mut gap = hole - self.depth;
+            if p.correct_stretch && wob.is_finite() {
+                let c_at = |d: f64| {
+                    (p.compliance_m_n + (d - p.string_length_m) * p.compliance_per_m).max(0.0)
+                };
+                gap -= c_at(hole) * self.wob_at_hole_n - c_at(self.depth) * wob.max(0.0);
+            }
+            self.on_bottom = below(self.on_bottom, gap, p.on_bottom_m, h);
             true
         } else if wob.is_finite() {
             self.on_bottom = above(self.on_bottom, wob, p.on_bottom_wob_n, h);

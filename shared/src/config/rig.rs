@@ -25,6 +25,16 @@ pub struct Rig {
     /// On bottom when the bit depth is within this of the hole depth, m. 0.3 m (≈ 1 ft): the
     /// usual on-bottom tolerance of rig-state detection; depth trackers drift by centimetres.
     pub on_bottom_tolerance_m: f64,
+    /// Correct the bit and hole depths for the string's stretch before comparing them with
+    /// `on_bottom_tolerance_m` (kernel `operation`: the gap becomes the bit's, using the
+    /// surface WOB and the string's axial compliance from `[string]`). A rig's block-derived
+    /// bit depth reads deeper than the bit by W·C on bottom (≈ 1.2 m at 180 kN on the paper's
+    /// string) and its hole depth by the same at the WOB it was drilled with; without the
+    /// correction the pick-up and the tag are seen metres (seconds) late or early. Set it for
+    /// such rig data (`synth --scenario rig-day` is). false (default): the depth channels are
+    /// taken as the bit's (a depth tracker that corrects the stretch itself, or data without
+    /// stretch — the scripted sequence of kernel/tests/operating_states.rs).
+    pub correct_stretch: bool,
     /// Without bit or hole depth: on bottom when the surface WOB channel is at least this, kN.
     /// 10 kN: an off-bottom surface WOB is zero within the hook-load noise (a few kN); drilling
     /// WOB is ≥ 20 kN.
@@ -74,6 +84,7 @@ impl Default for Rig {
             block_weight_kn: 0.0,
             slips_margin_kn: 45.0,
             on_bottom_tolerance_m: 0.3,
+            correct_stretch: false,
             on_bottom_wob_kn: 10.0,
             rotating_rpm: 5.0,
             pumps_on_l_min: 200.0,

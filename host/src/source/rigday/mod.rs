@@ -62,19 +62,23 @@
 //!
 //! # Truth columns ([`RIG_TRUTH_COLUMNS`])
 //!
-//! `state_code` (the [`RigState`] table), `pumps_off` (0/1), true bit rpm, bit torque (kN·m),
-//! WOB at the bit (kN), stuck (0/1), true bit and hole depth (m), the string length (the tally,
-//! m), `truth_simulated` (1: the truth simulator, 0: the kinematic script), the noise-free block
-//! height (m). The state is the script's, with on/off bottom from the truth's bit contact
-//! (drilling ⇔ WOB at the bit > 0, so a tag is labelled at the contact the truth makes).
+//! `true_operating_state_code` and `true_pumps_code` (the one code table,
+//! `drilltwin_shared::wire::{OperatingState, Pumps}`, that the kernel's classifier writes too),
+//! true bit rpm, bit torque (kN·m), WOB at the bit (kN), stuck (0/1), true bit and hole depth
+//! (m), the string length (the tally, m), `truth_simulated` (1: the truth simulator, 0: the
+//! kinematic script), the noise-free block height (m). The state is a physical definition on the
+//! truth's quantities with a minimum dwell ([`truth_label`]: on bottom = the true bit within
+//! 0.3 m of the true hole bottom, rotating = the true quill speed ≥ 5 rpm, tripping = the block
+//! at ≥ 0.25 m/s, in slips = the slips carry the string), not the script's intent.
 //!
 //! Deterministic: the noise is the seeded SplitMix64 + Box–Muller generator ([`crate::rng`]),
 //! the truth is deterministic.
 
 pub mod scenario;
 pub mod stream;
+pub mod truth_label;
 
-pub use scenario::{Op, PUMPS_ON_MIN_L_MIN, RigDayScenario, RigState, ScenarioError};
+pub use scenario::{Op, RigDayScenario, ScenarioError};
 pub use stream::{
     NOISE_BLOCK_M, NOISE_FLOW_REL, NOISE_HOOK_KN, NOISE_RPM, NOISE_SPP_REL, NOISE_TORQUE_KNM,
     NOISE_TORQUE_REL, RIG_TRUTH_COLUMNS, RigDayStream, RigTruth, SOFT_TORQUE_HZ, TRUTH_DT_S,
@@ -92,7 +96,7 @@ impl RigTruth {
     pub fn columns(&self) -> [f64; 11] {
         [
             f64::from(self.state.code()),
-            f64::from(u8::from(self.pumps_off)),
+            f64::from(self.pumps.code()),
             rad_s_to_rpm(self.bit_speed_rad_s),
             nm_to_knm(self.bit_torque_nm),
             n_to_kn(self.wob_at_bit_n),

@@ -1,6 +1,7 @@
 //! The rig-day scenario: its parameters ([`RigDayScenario`], a `[rig_day]` TOML table with
-//! defaults), the operating-state labels ([`RigState`]) and the program of operations it expands
-//! to ([`Op`], [`RigDayScenario::day`]).
+//! defaults) and the program of operations it expands to ([`Op`], [`RigDayScenario::day`]).
+//! The operating-state labels are not scripted here: the stream labels each sample by a
+//! physical definition on the truth (`super::truth_label`), in the shared code table.
 //!
 //! Why parameters and not a free list of segments: every connection and every trip stand is a
 //! fixed sequence of the same dozen operations (pick up, stop rotating, pumps off, slips, block
@@ -10,74 +11,6 @@
 //! flow, trip length and speed …) keep each connection complete and the program checked.
 
 use serde::Deserialize;
-
-/// The scripted operating state of a sample (the label column `state_code` of the rig-day
-/// stream). The codes are fixed: the kernel's classifier (branch `states`) maps its own codes
-/// onto these.
-///
-/// | code | label | meaning in the stream |
-/// |---:|---|---|
-/// | 0 | `drilling` | the truth's bit is in contact with the bottom (WOB at the bit > 0) |
-/// | 1 | `rotating_off_bottom` | off bottom, the string on the hook, rotating (the speed set-point > 0; after a stop the string unwinds through the drive for seconds, which is not rotating) |
-/// | 2 | `sliding_off_bottom` | off bottom, the string on the hook, not rotating, block still or moved by the driller (pick-up, not a trip) |
-/// | 3 | `in_slips` | the string set in the slips: the hook carries the block only |
-/// | 4 | `tripping_in` | running a stand in (block down with the string, pumps off, no rotation) |
-/// | 5 | `tripping_out` | pulling a stand out (block up with the string, pumps off, no rotation) |
-///
-/// Pumps off is a separate boolean (`pumps_off`: flow below [`PUMPS_ON_MIN_L_MIN`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-#[repr(u8)]
-pub enum RigState {
-    /// Bit on bottom.
-    Drilling = 0,
-    /// Off bottom, rotating.
-    RotatingOffBottom = 1,
-    /// Off bottom, not rotating.
-    SlidingOffBottom = 2,
-    /// The string in the slips.
-    InSlips = 3,
-    /// Running in.
-    TrippingIn = 4,
-    /// Pulling out.
-    TrippingOut = 5,
-}
-
-impl RigState {
-    /// Every state, by code.
-    pub const ALL: [RigState; 6] = [
-        RigState::Drilling,
-        RigState::RotatingOffBottom,
-        RigState::SlidingOffBottom,
-        RigState::InSlips,
-        RigState::TrippingIn,
-        RigState::TrippingOut,
-    ];
-
-    /// The numeric code (the table above).
-    pub const fn code(self) -> u8 {
-        self as u8
-    }
-
-    /// The label (the table above).
-    pub const fn name(self) -> &'static str {
-        match self {
-            RigState::Drilling => "drilling",
-            RigState::RotatingOffBottom => "rotating_off_bottom",
-            RigState::SlidingOffBottom => "sliding_off_bottom",
-            RigState::InSlips => "in_slips",
-            RigState::TrippingIn => "tripping_in",
-            RigState::TrippingOut => "tripping_out",
-        }
-    }
-
-    /// The state of a code, if it is one.
-    pub fn from_code(code: u8) -> Option<RigState> {
-        RigState::ALL.get(usize::from(code)).copied()
-    }
-}
-
-/// Flow below this is "pumps off", L/min.
-pub const PUMPS_ON_MIN_L_MIN: f64 = 100.0;
 
 /// The parameters of a rig day (the `[rig_day]` table of a scenario file; every key optional,
 /// the defaults are the built-in `rig-day`). Lengths m, speeds m/s, times s, forces kN, rpm,
@@ -568,16 +501,6 @@ impl RigDayScenario {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn codes_and_names_round_trip() {
-        for (i, s) in RigState::ALL.iter().enumerate() {
-            assert_eq!(usize::from(s.code()), i);
-            assert_eq!(RigState::from_code(s.code()), Some(*s));
-        }
-        assert_eq!(RigState::from_code(6), None);
-        assert_eq!(RigState::InSlips.name(), "in_slips");
-    }
 
     #[test]
     fn scenario_file_errors_name_key_and_value() {

@@ -6,13 +6,15 @@
 use std::sync::Arc;
 
 use drilltwin_shared::config::{BitAxial, Initial};
-use drilltwin_shared::units::{KPA, L_MIN, MM, kn_to_n, rpm_to_rad_s};
+use drilltwin_shared::units::{KPA, L_MIN, MM, kn_to_n, rad_s_to_rpm, rpm_to_rad_s};
 use drilltwin_shared::{Channels, Config, SurfaceSample};
 use drilltwin_truth::{AxialTop, BitLaw, Options, Rgd, Simulator, Top, TopDrive, Vertical};
 
-use super::scenario::{
-    BLOCK_ACCEL_M_S2, Op, PUMPS_ON_MIN_L_MIN, RPM_RATE_RPM_S, RigDayScenario, RigState,
-    SLIPS_RAMP_S,
+use drilltwin_shared::wire::{OperatingState, Pumps};
+
+use super::scenario::{BLOCK_ACCEL_M_S2, Op, RPM_RATE_RPM_S, RigDayScenario, SLIPS_RAMP_S};
+use super::truth_label::{
+    Debounce, MIN_DWELL_S, Physical, SLIPS_STRING_FRACTION, physical_pumps, physical_state,
 };
 use crate::rng::Noise;
 use crate::source::synth::Truth;
@@ -41,10 +43,11 @@ pub const SOFT_TORQUE_HZ: f64 = 0.1;
 pub struct RigTruth {
     /// Rig time, s.
     pub t_s: f64,
-    /// The scripted operating state.
-    pub state: RigState,
-    /// Pumps off (flow below [`PUMPS_ON_MIN_L_MIN`]).
-    pub pumps_off: bool,
+    /// The operating state by the truth's physical definition, debounced
+    /// ([`super::truth_label`]).
+    pub state: OperatingState,
+    /// Pumps by the noise-free flow ([`super::truth_label::PUMPS_ON_L_MIN`]).
+    pub pumps: Pumps,
     /// Bit speed, rad/s.
     pub bit_speed_rad_s: f64,
     /// Bit torque, N·m.
@@ -69,8 +72,8 @@ pub struct RigTruth {
 /// Names of the truth columns of a rig-day CSV, in the order of [`RigTruth::columns`]
 /// (ignored by the CSV reader).
 pub const RIG_TRUTH_COLUMNS: [&str; 11] = [
-    "state_code",
-    "pumps_off",
+    "true_operating_state_code",
+    "true_pumps_code",
     "true_bit_rpm",
     "true_bit_torque_knm",
     "true_wob_at_bit_kn",
@@ -153,6 +156,12 @@ pub struct RigDayStream {
     zero_n: u64,
     last_true_wob: f64,
     slips_next: Option<Leg>,
+    /// The block height at the previous sample, m (the block's speed for the label).
+    prev_block_m: f64,
+    /// The truth label's minimum dwell (holds the last [`MIN_DWELL_S`] of samples back).
+    label: Debounce<(SurfaceSample, RigTruth)>,
+    /// The program (or `duration_s`) has ended: only the held samples are left.
+    source_done: bool,
 }
 
 /// Why a rig-day stream cannot be built.
@@ -238,6 +247,9 @@ impl RigDayStream {
             zero_n: 0,
             last_true_wob: 0.0,
             slips_next: None,
+            prev_block_m: block_m,
+            label: Debounce::new((MIN_DWELL_S * rate_hz).round() as usize),
+            source_done: false,
         };
         let leg = s.build_leg(0.0, sc.start_off_bottom_m, 0.0)?;
         s.string_hook_n = leg.sim.sample().hook_load_n;
@@ -477,6 +489,34 @@ impl Iterator for RigDayStream {
     type Item = anyhow::Result<(SurfaceSample, RigTruth)>;
 
     fn next(&mut self) -> Option<Self::Item> {
+        // The samples come out the label's dwell late: a new state is taken once it lasted the
+        // dwell, dated back to its first sample.
+        while !self.source_done {
+            match self.produce() {
+                Some(Ok(x)) => {
+                    let raw = x.1.state;
+                    if let Some(((s, mut tr), state)) = self.label.push(x, raw) {
+                        tr.state = state;
+                        return Some(Ok((s, tr)));
+                    }
+                }
+                Some(Err(e)) => {
+                    self.source_done = true;
+                    return Some(Err(e));
+                }
+                None => self.source_done = true,
+            }
+        }
+        self.label.pop_end().map(|((s, mut tr), state)| {
+            tr.state = state;
+            Ok((s, tr))
+        })
+    }
+}
+
+impl RigDayStream {
+    /// The next sample with its raw (not yet debounced) truth state.
+    fn produce(&mut self) -> Option<anyhow::Result<(SurfaceSample, RigTruth)>> {
         if self.k >= self.n {
             return None;
         }
@@ -523,26 +563,12 @@ impl RigDayStream {
                 let rig_bit = self.length_m - self.block_m;
                 self.rig_hole_m = self.rig_hole_m.max(rig_bit);
                 let hook = ts.hook_load_n + block_weight;
-                // Rotating by the driller's command (after a stop the string unwinds through the
-                // soft-torque drive for a few seconds: that is not rotating).
-                let rotating = self.set > 0.0;
-                let state = if ts.wob_at_bit_n > 0.0 {
-                    RigState::Drilling
-                } else {
-                    match self.cur.op {
-                        Op::Move {
-                            trip: true, dist_m, ..
-                        } => {
-                            if dist_m > 0.0 {
-                                RigState::TrippingIn
-                            } else {
-                                RigState::TrippingOut
-                            }
-                        }
-                        _ if rotating => RigState::RotatingOffBottom,
-                        _ => RigState::SlidingOffBottom,
-                    }
-                };
+                let state = physical_state(&Physical {
+                    in_slips: false,
+                    gap_m: self.true_hole_m - self.true_bit_m,
+                    quill_rpm: rad_s_to_rpm(ts.surface_speed_rad_s),
+                    block_down_m_s: (self.prev_block_m - self.block_m) * self.rate_hz,
+                });
                 self.last_true_wob = ts.wob_at_bit_n;
                 let hook_meas = hook + kn_to_n(NOISE_HOOK_KN) * nz.normal();
                 let block_meas = self.block_m + NOISE_BLOCK_M * nz.normal();
@@ -566,7 +592,7 @@ impl RigDayStream {
                 let tr = RigTruth {
                     t_s: t,
                     state,
-                    pumps_off: self.flow / L_MIN < PUMPS_ON_MIN_L_MIN,
+                    pumps: physical_pumps(self.flow / L_MIN),
                     bit_speed_rad_s: ts.bit_speed_rad_s,
                     bit_torque_nm: ts.bit_torque_nm,
                     wob_at_bit_n: ts.wob_at_bit_n,
@@ -588,6 +614,20 @@ impl RigDayStream {
             None => {
                 let (h, hook_string) = slips;
                 self.block_m = h;
+                // The slips carry the string once its load on the hook is below a tenth of
+                // its hanging weight (the old string's while setting, the new one's when
+                // picking up).
+                let hanging = if el < 0.5 * self.cur.dur {
+                    self.string_hook_n
+                } else {
+                    self.next_string_hook_n
+                };
+                let state = physical_state(&Physical {
+                    in_slips: hook_string <= SLIPS_STRING_FRACTION * hanging,
+                    gap_m: self.true_hole_m - self.true_bit_m,
+                    quill_rpm: 0.0,
+                    block_down_m_s: (self.prev_block_m - self.block_m) * self.rate_hz,
+                });
                 let hook_meas = block_weight + hook_string + kn_to_n(NOISE_HOOK_KN) * nz.normal();
                 let s = rig_sample(
                     self.k,
@@ -607,8 +647,8 @@ impl RigDayStream {
                 );
                 let tr = RigTruth {
                     t_s: t,
-                    state: RigState::InSlips,
-                    pumps_off: true,
+                    state,
+                    pumps: physical_pumps(0.0),
                     bit_speed_rad_s: 0.0,
                     bit_torque_nm: 0.0,
                     wob_at_bit_n: 0.0,
@@ -623,6 +663,7 @@ impl RigDayStream {
                 (s, tr)
             }
         };
+        self.prev_block_m = self.block_m;
         // Controls for [t, t + dt), then advance.
         self.controls(t);
         let t1 = (self.k + 1) as f64 / self.rate_hz;

@@ -3,6 +3,7 @@
 use std::sync::OnceLock;
 
 use drilltwin_shared::units::{L_MIN, n_to_kn, nm_to_knm, rad_s_to_rpm};
+use drilltwin_shared::wire::{OperatingState, Pumps};
 use drilltwin_shared::{Config, SurfaceSample};
 
 use super::*;
@@ -21,8 +22,8 @@ fn day() -> &'static [(SurfaceSample, RigTruth)] {
 }
 
 /// Runs of equal state: (state, first index, last index).
-fn runs(d: &[(SurfaceSample, RigTruth)]) -> Vec<(RigState, usize, usize)> {
-    let mut out: Vec<(RigState, usize, usize)> = Vec::new();
+fn runs(d: &[(SurfaceSample, RigTruth)]) -> Vec<(OperatingState, usize, usize)> {
+    let mut out: Vec<(OperatingState, usize, usize)> = Vec::new();
     for (i, (_, t)) in d.iter().enumerate() {
         match out.last_mut() {
             Some(r) if r.0 == t.state => r.2 = i,
@@ -43,13 +44,16 @@ fn connections_add_a_stand_and_keep_the_bit_where_it_was() {
     let sc = RigDayScenario::default();
     let slips: Vec<_> = runs(d)
         .into_iter()
-        .filter(|r| r.0 == RigState::InSlips)
+        .filter(|r| r.0 == OperatingState::InSlips)
         .collect();
     // Two connections between the three stands, one stand laid down and one picked up on the
     // trip, the connection that ends the day.
+    // The label starts once the slips carry the string (2.7 s into the slips operation, whose
+    // start changes the tally): compare with the tally 5 s before.
+    let early = (5.0 * RATE_HZ) as usize;
     let changes: Vec<f64> = slips
         .iter()
-        .map(|&(_, a, b)| d[b].1.string_length_m - d[a - 1].1.string_length_m)
+        .map(|&(_, a, b)| d[b].1.string_length_m - d[a - early].1.string_length_m)
         .collect();
     let st = sc.stand_m;
     assert_eq!(changes, vec![st, st, -st, st, st], "tally changes");
@@ -63,7 +67,7 @@ fn connections_add_a_stand_and_keep_the_bit_where_it_was() {
             before.0.bit_depth_m,
             after.0.bit_depth_m
         );
-        let dl = last.1.string_length_m - before.1.string_length_m;
+        let dl = last.1.string_length_m - d[a - early].1.string_length_m;
         let dh = after.1.block_height_m - before.1.block_height_m;
         assert!(
             (dh - dl).abs() < 1e-6,
@@ -71,13 +75,19 @@ fn connections_add_a_stand_and_keep_the_bit_where_it_was() {
         );
         // The kinematic script, not the truth simulator, in the slips; the hook carries the
         // block only in the middle of it.
-        assert!(d[a..=b].iter().all(|x| !x.1.simulated && x.1.pumps_off));
+        assert!(
+            d[a..=b]
+                .iter()
+                .all(|x| !x.1.simulated && x.1.pumps == Pumps::Off)
+        );
         let mid = &d[(a + b) / 2].0;
         assert!((n_to_kn(mid.hook_load_n) - sc.block_weight_kn).abs() < 10.0);
     }
+    assert!(d.iter().all(|x| x.1.simulated || x.1.pumps == Pumps::Off));
     assert!(
         d.iter()
-            .all(|x| x.1.simulated == (x.1.state != RigState::InSlips))
+            .filter(|x| x.1.state == OperatingState::InSlips)
+            .all(|x| !x.1.simulated)
     );
 }
 
@@ -87,7 +97,7 @@ fn hole_depth_advances_a_stand_per_stand_and_only_while_drilling() {
     // The end of each drilled stand: the last drilling sample before each pick-up.
     let ends: Vec<usize> = runs(d)
         .windows(2)
-        .filter(|w| w[0].0 == RigState::Drilling && w[1].2 - w[1].1 > 100)
+        .filter(|w| w[0].0 == OperatingState::Drilling && w[1].2 - w[1].1 > 100)
         .map(|w| w[0].2)
         .collect();
     assert_eq!(
@@ -131,7 +141,7 @@ fn hole_depth_advances_a_stand_per_stand_and_only_while_drilling() {
             w[1].1.hole_depth_m - w[0].1.hole_depth_m,
         );
         assert!(dr >= 0.0 && dt >= 0.0);
-        if w[1].1.state != RigState::Drilling {
+        if w[1].1.state != OperatingState::Drilling {
             outside.0 += dr;
             outside.1 += dt;
         }
@@ -163,45 +173,70 @@ fn states_follow_the_script() {
     let d = day();
     let sc = RigDayScenario::default();
     let r = runs(d);
-    // Long runs (≥ 1 s) in order, merging repeats.
-    let mut seq: Vec<RigState> = Vec::new();
+    // Runs in order (the label's dwell makes every run ≥ 1 s), merging repeats, without the
+    // swings of the quill after a stop: with the set-point at 0 the string unwinds through the
+    // soft-torque drive and the quill swings forward past 5 rpm for seconds — rotating by the
+    // definition (the surface turns), but no operation of the script; counted apart.
+    let mut seq: Vec<OperatingState> = Vec::new();
+    let mut swings = 0;
     for &(s, a, b) in &r {
-        if (b - a) as f64 >= RATE_HZ && seq.last() != Some(&s) {
+        assert!(
+            (b - a + 1) as f64 >= RATE_HZ || b + 1 == d.len(),
+            "{s:?} for {} samples at t = {}",
+            b - a + 1,
+            d[a].1.t_s
+        );
+        if s == OperatingState::RotatingOffBottom
+            && d[a..=b].iter().all(|x| x.0.speed_setpoint_rad_s == 0.0)
+        {
+            swings += 1;
+            continue;
+        }
+        if seq.last() != Some(&s) {
             seq.push(s);
         }
     }
-    use RigState::*;
+    // Each of the 5 stops (after 3 stands, after the tag that ends the trip, … ) swings once or
+    // twice.
+    assert!((4..=10).contains(&swings), "{swings} unwinding swings");
+    use OperatingState::*;
     let stand = [
-        SlidingOffBottom,
+        OffBottomStill,
         RotatingOffBottom,
         Drilling,
         RotatingOffBottom,
-        SlidingOffBottom,
+        OffBottomStill,
     ];
-    let mut expect: Vec<RigState> = Vec::new();
+    let mut expect: Vec<OperatingState> = Vec::new();
     for k in 0..3 {
         expect.extend(stand);
         if k < 2 {
             expect.push(InSlips);
         }
     }
+    // The trip: a stand's move is tripping only at ≥ 0.25 m/s (its 0.1 m/s² ramps are still).
     expect.extend([
         TrippingOut,
+        OffBottomStill,
         InSlips,
+        OffBottomStill,
         TrippingOut,
-        SlidingOffBottom,
+        OffBottomStill,
         TrippingIn,
+        OffBottomStill,
         InSlips,
+        OffBottomStill,
         TrippingIn,
+        OffBottomStill,
     ]);
-    // After the trip: circulate, tag (a contact of < 1 s: the bit bounces on the bottom it
-    // finds), pick up, the day's last connection, hanging.
+    // After the trip: circulate, tag, pick up, the day's last connection, hanging.
     expect.extend([
-        SlidingOffBottom,
         RotatingOffBottom,
-        SlidingOffBottom,
+        Drilling,
+        RotatingOffBottom,
+        OffBottomStill,
         InSlips,
-        SlidingOffBottom,
+        OffBottomStill,
     ]);
     assert_eq!(seq, expect);
     let last_trip_in = r.iter().rposition(|x| x.0 == TrippingIn).unwrap();
@@ -209,36 +244,40 @@ fn states_follow_the_script() {
         r[last_trip_in..].iter().any(|x| x.0 == Drilling),
         "the tag after the trip touches bottom"
     );
-    // Every state appears, the tag after the trip is a contact event (drilling for < 1 s ok).
-    for s in RigState::ALL {
-        assert!(d.iter().any(|x| x.1.state == s), "{s:?} missing");
+    // Every state of the code table appears but unknown (the truth always knows) and sliding
+    // (the day never stops rotating on bottom).
+    for s in OperatingState::ALL {
+        let want = !matches!(s, Unknown | Sliding);
+        assert_eq!(d.iter().any(|x| x.1.state == s), want, "{s:?}");
     }
     // Pumps off ⇔ flow below the threshold; the pump-off while rotating off bottom.
     for (s, t) in d {
         let q = s.flow_in_m3_s / L_MIN;
-        if q < 0.9 * PUMPS_ON_MIN_L_MIN {
-            assert!(t.pumps_off, "t = {}: flow {q} L/min", t.t_s);
-        } else if q > 1.1 * PUMPS_ON_MIN_L_MIN {
-            assert!(!t.pumps_off, "t = {}: flow {q} L/min", t.t_s);
+        if q < 0.9 * truth_label::PUMPS_ON_L_MIN {
+            assert!(t.pumps == Pumps::Off, "t = {}: flow {q} L/min", t.t_s);
+        } else if q > 1.1 * truth_label::PUMPS_ON_L_MIN {
+            assert!(t.pumps == Pumps::On, "t = {}: flow {q} L/min", t.t_s);
         }
     }
     let pump_off_rotating = d
         .iter()
-        .filter(|x| x.1.state == RotatingOffBottom && x.1.pumps_off)
+        .filter(|x| x.1.state == RotatingOffBottom && x.1.pumps == Pumps::Off)
         .count() as f64
         / RATE_HZ;
     assert!(pump_off_rotating >= sc.pump_off_s, "{pump_off_rotating} s");
-    // Tripping: no rotation, pumps off, the bit moves a stand per trip run.
+    // Tripping: no rotation, pumps off, the bit moves a stand per trip run, up to the block's
+    // travel while accelerating and decelerating below the trip speed (2 × v²/2a, still).
+    let ramps = truth_label::TRIP_SPEED_M_S.powi(2) / super::scenario::BLOCK_ACCEL_M_S2;
     for &(s, a, b) in r.iter().filter(|x| matches!(x.0, TrippingIn | TrippingOut)) {
         assert!(
             d[a..=b]
                 .iter()
-                .all(|x| x.1.pumps_off && x.0.speed_setpoint_rad_s == 0.0)
+                .all(|x| x.1.pumps == Pumps::Off && x.0.speed_setpoint_rad_s == 0.0)
         );
         let moved = d[b].1.bit_depth_m - d[a].1.bit_depth_m;
         let sign = if s == TrippingIn { 1.0 } else { -1.0 };
         assert!(
-            (sign * moved - sc.stand_m).abs() < 0.5,
+            (sign * moved - sc.stand_m).abs() < 0.5 + ramps,
             "{s:?} moved the bit {moved} m"
         );
     }
@@ -249,7 +288,7 @@ fn wob_and_rpm_steps_while_drilling() {
     let sc = RigDayScenario::default();
     let drilling: Vec<&(SurfaceSample, RigTruth)> = d
         .iter()
-        .filter(|x| x.1.state == RigState::Drilling)
+        .filter(|x| x.1.state == OperatingState::Drilling)
         .collect();
     // Mean true WOB at the bit over 200 s windows: the scenario's WOB before the step, the
     // stepped WOB after; the set-point 120 then 150 rpm.
@@ -301,7 +340,7 @@ fn noise_levels_as_stated() {
     assert!(
         still
             .iter()
-            .all(|x| x.1.state == RigState::SlidingOffBottom)
+            .all(|x| x.1.state == OperatingState::OffBottomStill)
     );
     let check = |name: &str, got: f64, want: f64| {
         assert!(
@@ -342,7 +381,7 @@ fn noise_levels_as_stated() {
     // Circulating steadily (drilling, long after the tag): relative flow and pressure noise.
     let drill: Vec<_> = d
         .iter()
-        .filter(|x| x.1.state == RigState::Drilling)
+        .filter(|x| x.1.state == OperatingState::Drilling)
         .skip(3000)
         .take(3000)
         .collect();
