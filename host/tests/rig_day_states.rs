@@ -58,6 +58,7 @@ fn classify_day(seed: u64) -> Day {
     let sc = RigDayScenario::default();
     let mut cfg = Config::paper(false);
     cfg.rig.block_weight_kn = sc.block_weight_kn;
+    // Without it: 97.65 % right, 40 of 48 transitions within 1 s (seed 1, measured).
     cfg.rig.correct_stretch = true;
     // The stream's noise is a rig's (block 5 mm, hook load 2 kN), not the 0.1 m depth noise the
     // default band of 0.3 was sized for: a band of 0.2 (on bottom 0.27 … 0.33 m, slips

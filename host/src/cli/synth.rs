@@ -141,5 +141,11 @@ fn rig_day(a: &Args, cfg: &drilltwin_shared::Config) -> anyhow::Result<()> {
         n.saturating_sub(1) as f64 / a.rate_hz,
         a.rate_hz
     );
+    // The CSV has no place for the block weight: say what reading it back needs.
+    eprintln!(
+        "synth: the hook load includes the block ({} kN) and the depths are block-derived: read \
+         it back with [rig] block_weight_kn = {} and correct_stretch = true",
+        sc.block_weight_kn, sc.block_weight_kn
+    );
     Ok(())
 }
