@@ -324,7 +324,9 @@ impl Classifier {
         if slips_known {
             self.in_slips = below(self.in_slips, hook - p.block_weight_n, p.slips_margin_n, h);
         }
-        if c.hole_depth_m.is_finite() && !(c.hole_depth_m <= self.hole_max_m) {
+        if c.hole_depth_m.is_finite()
+            && (self.hole_max_m.is_nan() || c.hole_depth_m > self.hole_max_m)
+        {
             self.hole_max_m = c.hole_depth_m;
             self.wob_at_hole_n = if wob.is_finite() { wob.max(0.0) } else { 0.0 };
         }
