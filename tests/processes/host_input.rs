@@ -191,3 +191,125 @@ fn an_edr_export_with_a_units_row_and_a_clock_reset_is_read_and_reported() {
     assert!(k.wait(T).success(), "{}", k.stderr_text());
     remove_instance_files(inst);
 }
+
+/// LAS 2.0 and WITSML 1.4.1 time logs as rigs hand them over (issue 14 item 5): a LAS export
+/// with a `DD/MM/YYYY-HH:MM:SS` index, US units (rpm, kft.lbf, klbf, gpm, psi), the LAS `NULL`
+/// in two cells, a `***` overflow cell and a curve the rule does not know (`GASA`); a WITSML
+/// `log` with a `date time` index, metric units (kN, kN.m, L/min, kPa), the log's `nullValue`,
+/// an empty cell, a bad cell and an ignored depth curve. Each through `host --input` by its
+/// extension, and the LAS again under a name without one (sniffed from its `~`): the start table
+/// (format, curves → channel [unit] × factor, ignored curves), the bad cell warned with line,
+/// curve and value, the null and bad cells counted per curve in the summary, every row sent.
+#[test]
+fn las_and_witsml_time_logs_are_read_like_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = small_config(dir.path());
+    let cfg = cfg.to_str().unwrap();
+    let inst = "t_host_logs";
+    let mut k = Proc::spawn("kernel", &["kernel", "--instance", inst], None);
+    let sniffed = dir.path().join("rig_time_log.export");
+    std::fs::copy(data("rig_time_log.las"), &sniffed).unwrap();
+    let cases: [(String, &[&str]); 3] = [
+        (
+            data("rig_time_log.las"),
+            &[
+                "LAS 2.0, WRAP NO, NULL -999.25, STRT 01/03/2024-12:00:00.0 DD/MM/YYYY-HH:MM:SS",
+                "STEP 0.1 S; 8 curves",
+                "time `TIME [DD/MM/YYYY-HH:MM:SS]`: ISO 8601 date-times",
+                "`SRPM [RPM]`",
+                "→ surface_speed",
+                "`STOR [KFT.LBF]` → surface_torque",
+                "[kft.lbf] × 1355.82 → N.m",
+                "`HKLD [KLBF]`",
+                "[klbf] × 4448.22 → N",
+                "`TFLO [GPM]`",
+                "`SPPA [PSI]`",
+                "ignored: `GASA [%]`",
+                "line 49, column `STOR [KFT.LBF]`: bad value `***`",
+                "`SRPM [RPM]` 1 null, 0 bad",
+                "`STOR [KFT.LBF]` 0 null, 1 bad",
+                "`SWOB [KLBF]` 1 null, 0 bad",
+                "sent 40 (",
+            ],
+        ),
+        (
+            data("rig_time_log.xml"),
+            &[
+                "WITSML 1.4.1 log `Surface time log 1 s`, index `TIME` (date time), nullValue -999.25; 8 columns, 40 <data> rows",
+                "time `TIME`: ISO 8601 date-times",
+                "`TQA [kN.m]` → surface_torque",
+                "`HKLA [kN]`",
+                "`MFIA [L/min]`",
+                "`SPPA [kPa]`",
+                "ignored: `DEPT_TVD [m]`",
+                "line 55, column `WOBA [kN]`: bad value `NaN kN`",
+                "`TQA [kN.m]` 1 null, 0 bad",
+                "`HKLA [kN]` 1 null, 0 bad",
+                "`WOBA [kN]` 0 null, 1 bad",
+                "sent 40 (",
+            ],
+        ),
+        (
+            sniffed.to_str().unwrap().to_string(),
+            &[
+                "LAS 2.0, WRAP NO",
+                "`STOR [KFT.LBF]` 0 null, 1 bad",
+                "sent 40 (",
+            ],
+        ),
+    ];
+    for (path, says) in cases {
+        let out = dir.path().join("est.csv");
+        let mut args = host_args(inst, &path, cfg, "max");
+        args.extend(["--out", out.to_str().unwrap()]);
+        let mut h = Proc::spawn("log", &args, None);
+        let status = h.wait(T);
+        let err = h.stderr_text();
+        assert!(status.success(), "{path}: {err}");
+        for s in says {
+            assert!(err.contains(s), "{path}: no `{s}` in:\n{err}");
+        }
+        let rows = std::fs::read_to_string(&out).unwrap().lines().count();
+        assert!(rows > 1, "{path}: no estimates written");
+    }
+    // `--format` overrides the extension: the WITSML file read as LAS is refused, saying why.
+    let xml = data("rig_time_log.xml");
+    let mut args = host_args(inst, &xml, cfg, "max");
+    args.extend(["--format", "las"]);
+    let mut h = Proc::spawn("format", &args, None);
+    let status = h.wait(T);
+    let err = h.stderr_text();
+    assert!(!status.success(), "{err}");
+    assert!(
+        err.contains("LAS: text before the first section: `<?xml"),
+        "{err}"
+    );
+    k.term();
+    assert!(k.wait(T).success(), "{}", k.stderr_text());
+    remove_instance_files(inst);
+}
+
+/// The new-user finding M6 (issue 16 item 1): WOB 140 kN written under a `WOB (klbf)` header
+/// reads 623 kN — under the plausibility limit, so main took it and the twin's WOB went to
+/// 315 MN. Now the kernel flags it against the string's buoyed weight and the hook load
+/// (`Health` WOB_INCONSISTENT) and the host warns once, naming the column to check, and counts it.
+#[test]
+fn wob_in_kn_under_a_klbf_header_is_warned_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = small_config(dir.path());
+    let cfg = cfg.to_str().unwrap();
+    let inst = "t_host_wob_units";
+    let mut k = Proc::spawn("kernel", &["kernel", "--instance", inst], None);
+    let path = data("wob_in_kn_labelled_klbf.csv");
+    let mut h = Proc::spawn("wob", &host_args(inst, &path, cfg, "max"), None);
+    let status = h.wait(T);
+    let err = h.stderr_text();
+    assert!(status.success(), "{err}");
+    let warning = "the surface WOB contradicts the string";
+    assert_eq!(err.matches(warning).count(), 1, "{err}");
+    assert!(err.contains("check the WOB column's unit"), "{err}");
+    assert!(err.contains("wob-inconsistent "), "{err}");
+    k.term();
+    assert!(k.wait(T).success(), "{}", k.stderr_text());
+    remove_instance_files(inst);
+}

@@ -10,6 +10,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use super::args::{ConfigArg, WaitArg};
+use crate::ingest::InputFormat;
 use crate::ingest::csv::TimeBack;
 use crate::link::host_end::FlowControl;
 use crate::link::transport::{SAMPLE_BUFFER, install_stop_signal_handler};
@@ -21,9 +22,14 @@ use crate::source::{self, FileOptions, Pace, SourceSpec, Wits0Link, Wits0Units};
 /// Arguments of `drilltwin host`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// FILE.csv | wits0:tcp://HOST:PORT | wits0:listen://ADDR:PORT | wits0:- (stdin).
+    /// FILE (.csv, .las, .xml: CSV, LAS 2.0 or a WITSML 1.4.1 log) | wits0:tcp://HOST:PORT |
+    /// wits0:listen://ADDR:PORT | wits0:- (stdin).
     #[arg(long)]
     input: SourceSpec,
+    /// File: its format, `csv`, `las` or `witsml`; default: by extension (`.las`, `.xml`,
+    /// `.csv`), else by content (`~` LAS, `<` XML, else CSV).
+    #[arg(long)]
+    format: Option<InputFormat>,
     #[command(flatten)]
     config: ConfigArg,
     /// Estimates CSV (display units).
@@ -32,7 +38,7 @@ pub struct Args {
     /// Recording file.
     #[arg(long)]
     record: Option<PathBuf>,
-    /// CSV: a column-mapping TOML file for columns the header rule cannot read
+    /// File: a column-mapping TOML file for columns (LAS / WITSML: curve mnemonics) the header rule cannot read
     /// (`[columns] "TQ" = { channel = "surface_torque", unit = "kft.lbf" }`).
     #[arg(long)]
     mapping: Option<PathBuf>,
@@ -124,6 +130,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }
     }
     let file = FileOptions {
+        format: a.format,
         mapping: a.mapping,
         delimiter: a.delimiter,
         time_back: a.time_back,

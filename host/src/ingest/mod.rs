@@ -1,9 +1,13 @@
-//! Rig-data ingest: the edge where outside feeds (WITS Level 0 streams, CSV files) become
-//! [`SurfaceSample`]s in SI units.
+//! Rig-data ingest: the edge where outside feeds (WITS Level 0 streams, CSV, LAS 2.0 and
+//! WITSML 1.4.1 log files) become [`SurfaceSample`]s in SI units.
 //!
 //! * [`units`] resolves unit strings (`KDN`, `kft.lbf`, `L/M`, …) to SI factors.
 //! * [`wits0`] is a streaming WITS0 parser (and writer).
-//! * [`csv`] reads and writes CSV surface data.
+//! * [`csv`] reads and writes CSV surface data; its reader is the one reader of tabular rig
+//!   data: [`las`] (LAS 2.0 time-indexed logs) and [`witsml_log`] (WITSML 1.4.1 time-based
+//!   `log` documents) parse their format's header into the same columns and hand it their rows,
+//!   so names, units, the mapping file, nulls, bad cells and the counts are the CSV reader's.
+//!   [`open_rig_file`] picks the format ([`InputFormat`]) by extension or content.
 //!
 //! Both readers produce a [`ChannelUpdate`]: per channel either a value (SI), an explicit null
 //! (the source said "no measurement") or nothing. A null marks the channel invalid; it is never
@@ -12,11 +16,115 @@
 //! plausible reading.
 
 pub mod csv;
+pub mod las;
 pub mod units;
 pub mod wits0;
+pub mod witsml_log;
+
+use std::io::{BufReader, Read};
+use std::path::Path;
 
 use drilltwin_shared::{Channels, SurfaceSample};
 use units::Quantity;
+
+/// The format of a rig data file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputFormat {
+    /// Delimited text with a header row ([`csv`]).
+    Csv,
+    /// LAS 2.0, time-indexed ([`las`]).
+    Las,
+    /// WITSML 1.4.1 time-based `log` ([`witsml_log`]).
+    Witsml,
+}
+
+impl InputFormat {
+    /// Its name in messages.
+    pub const fn name(self) -> &'static str {
+        match self {
+            InputFormat::Csv => "CSV",
+            InputFormat::Las => "LAS",
+            InputFormat::Witsml => "WITSML log",
+        }
+    }
+
+    /// The format of a file: by extension (`.las`; `.xml`, `.witsml`; `.csv`, `.txt`, `.tsv`),
+    /// else by its first non-blank character (`~` LAS, `<` XML), else CSV.
+    pub fn detect(path: &Path, head: &[u8]) -> InputFormat {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("las") => return InputFormat::Las,
+            Some("xml" | "witsml") => return InputFormat::Witsml,
+            Some("csv" | "tsv" | "txt") => return InputFormat::Csv,
+            _ => {}
+        }
+        let first = head
+            .strip_prefix(b"\xEF\xBB\xBF".as_slice())
+            .unwrap_or(head)
+            .iter()
+            .find(|c| !c.is_ascii_whitespace());
+        match first {
+            Some(b'~') => InputFormat::Las,
+            Some(b'<') => InputFormat::Witsml,
+            _ => InputFormat::Csv,
+        }
+    }
+}
+
+impl std::str::FromStr for InputFormat {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "csv" => Ok(InputFormat::Csv),
+            "las" => Ok(InputFormat::Las),
+            "witsml" | "xml" => Ok(InputFormat::Witsml),
+            _ => Err(format!(
+                "unknown input format {s:?}: use csv, las or witsml (or leave it out: by extension or content)"
+            )),
+        }
+    }
+}
+
+/// Open a rig data file as a reader of [`SurfaceSample`]s: `format`, or the one
+/// [`InputFormat::detect`] finds.
+pub fn open_rig_file(
+    path: &Path,
+    format: Option<InputFormat>,
+    opts: csv::CsvOptions,
+) -> Result<csv::CsvSurfaceReader<BufReader<std::fs::File>>, csv::CsvError> {
+    let open = || {
+        std::fs::File::open(path).map_err(|e| csv::CsvError::Csv {
+            line: 0,
+            message: format!("{}: {e}", path.display()),
+        })
+    };
+    let format = match format {
+        Some(f) => f,
+        None => {
+            let mut head = [0u8; 512];
+            let mut f = open()?;
+            let mut n = 0;
+            while n < head.len() {
+                match f.read(&mut head[n..]) {
+                    Ok(0) => break,
+                    Ok(k) => n += k,
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                    Err(_) => break,
+                }
+            }
+            InputFormat::detect(path, &head[..n])
+        }
+    };
+    let file = BufReader::new(open()?);
+    match format {
+        InputFormat::Csv => csv::CsvSurfaceReader::new(file, opts),
+        InputFormat::Las => las::reader(file, opts),
+        InputFormat::Witsml => witsml_log::reader(file, opts),
+    }
+}
 
 /// A surface channel an ingest source can carry.
 ///
@@ -112,21 +220,30 @@ impl Channel {
     /// `_`). Returns `None` for unknown names.
     pub fn from_name(name: &str) -> Option<Channel> {
         let n = name.trim().to_ascii_lowercase().replace([' ', '-'], "_");
+        // CSV names, WITS0 mnemonics (RIG-DATA notes, record 01) and common curve mnemonics
+        // of EDR LAS / WITSML time logs (`SRPM`, `STOR`, `SWOB`, `BDEP`, `HDEP`, `BLKPOS`, `TFLO`).
         let c = match n.as_str() {
             "surface_speed" | "surface" | "speed" | "rpm" | "rotary_speed" | "surface_rpm"
-            | "top_drive_speed" | "td_speed" | "rpma" => Channel::SurfaceSpeed,
-            "surface_torque" | "torque" | "rotary_torque" | "td_torque" | "tq" | "tqa" => {
-                Channel::SurfaceTorque
+            | "top_drive_speed" | "td_speed" | "rpma" | "srpm" | "tdrpm" | "td_rpm" | "rotsp" => {
+                Channel::SurfaceSpeed
             }
-            "hook_load" | "hookload" | "hkld" | "hkla" => Channel::HookLoad,
-            "wob" | "weight_on_bit" | "surface_wob" | "woba" => Channel::Wob,
-            "bit_depth" | "depth_bit" | "dbtm" => Channel::BitDepth,
-            "hole_depth" | "depth_hole" | "dmea" => Channel::HoleDepth,
+            "surface_torque" | "torque" | "rotary_torque" | "td_torque" | "tq" | "tqa" | "stor"
+            | "torq" | "tdtq" | "tdtrq" | "str_torq" => Channel::SurfaceTorque,
+            "hook_load" | "hookload" | "hkld" | "hkla" | "hkl" | "hook" => Channel::HookLoad,
+            "wob" | "weight_on_bit" | "surface_wob" | "woba" | "swob" => Channel::Wob,
+            "bit_depth" | "depth_bit" | "dbtm" | "bdep" | "bitdep" | "bit_dep" | "bdepth"
+            | "dbit" => Channel::BitDepth,
+            "hole_depth" | "depth_hole" | "dmea" | "hdep" | "holedep" | "hole_dep" | "hdepth"
+            | "tdep" => Channel::HoleDepth,
             "rop" | "rate_of_penetration" | "ropa" => Channel::Rop,
-            "standpipe_pressure" | "spp" | "standpipe" | "sppa" => Channel::StandpipePressure,
-            "flow_in" | "flowin" | "flow" | "mud_flow_in" | "mfia" => Channel::FlowIn,
+            "standpipe_pressure" | "spp" | "standpipe" | "sppa" | "sppr" => {
+                Channel::StandpipePressure
+            }
+            "flow_in" | "flowin" | "flow" | "mud_flow_in" | "mfia" | "mfi" | "tflo" | "flin"
+            | "flwi" => Channel::FlowIn,
             "tool_on" | "tool" => Channel::ToolOn,
-            "block_position" | "block_height" | "block" | "bpos" => Channel::BlockPosition,
+            "block_position" | "block_height" | "block" | "bpos" | "blkpos" | "bhgt" | "blkh"
+            | "block_pos" => Channel::BlockPosition,
             "speed_setpoint"
             | "rpm_setpoint"
             | "surface_speed_setpoint"

@@ -180,6 +180,10 @@ const TABLE: &[(&str, Quantity, f64, &str)] = &[
     ("lpm", Quantity::Flow, u::L_MIN, "L/min"),
     ("m3/s", Quantity::Flow, u::M3_S, "m3/s"),
     ("gpm", Quantity::Flow, u::GPM, "gpm"),
+    // WITSML unit dictionary spellings.
+    ("galus/min", Quantity::Flow, u::GPM, "gpm"),
+    ("gal[us]/min", Quantity::Flow, u::GPM, "gpm"),
+    ("m3/min", Quantity::Flow, 1000.0 * u::L_MIN, "m3/min"),
     ("gal/min", Quantity::Flow, u::GPM, "gpm"),
     ("usgpm", Quantity::Flow, u::GPM, "gpm"),
     // Velocity (rate of penetration).

@@ -1,4 +1,6 @@
-//! A CSV file as a source ([`csv_source`]): the rows of [`crate::ingest::csv`]'s reader,
+//! A rig data file as a source ([`csv_source`]): CSV, LAS 2.0 or a WITSML 1.4.1 log (by
+//! `--format`, else by extension or content: [`crate::ingest::open_rig_file`]), the rows of
+//! [`crate::ingest::csv`]'s reader,
 //! paced per `--pace` ([`super::pace`]); rows the reader skipped count as parse rejections.
 //! How the file is read ([`FileOptions`]: mapping file, delimiter, time going back) is printed
 //! at start as one table: each column → channel, unit and factor to SI, the time column and
@@ -20,14 +22,16 @@ use anyhow::Context;
 use drilltwin_shared::SurfaceSample;
 
 use super::{CountedSource, Pace, PacedSource};
-use crate::ingest::Channel;
 use crate::ingest::csv::{
     ColumnCounts, CsvMapping, CsvOptions, CsvSurfaceReader, TimeBack, TimeFormat,
 };
+use crate::ingest::{Channel, InputFormat, open_rig_file};
 
-/// How a file source reads its file (`--mapping`, `--delimiter`, `--time-back`).
+/// How a file source reads its file (`--format`, `--mapping`, `--delimiter`, `--time-back`).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct FileOptions {
+    /// The file format; `None`: by extension or content ([`InputFormat::detect`]).
+    pub format: Option<InputFormat>,
     /// A column-mapping TOML file ([`CsvMapping`]) for the columns the header rule cannot read.
     pub mapping: Option<PathBuf>,
     /// The field delimiter; `None` sniffs it from the header line.
@@ -89,9 +93,9 @@ fn fmt_factor(f: f64) -> String {
     }
 }
 
-/// The table printed at start: how each column is read.
-pub fn describe<R: Read>(label: &str, r: &CsvSurfaceReader<R>, opts: &FileOptions) -> String {
-    let mut out = format!(
+/// The first line of a CSV file's start table: delimiter, decimal comma, units row.
+fn csv_line<R: Read>(label: &str, r: &CsvSurfaceReader<R>, opts: &FileOptions) -> String {
+    format!(
         "input {label}: delimiter {} ({}){}{}",
         delimiter_name(r.delimiter()),
         if opts.delimiter.is_some() {
@@ -109,7 +113,16 @@ pub fn describe<R: Read>(label: &str, r: &CsvSurfaceReader<R>, opts: &FileOption
         } else {
             ""
         }
-    );
+    )
+}
+
+/// The table printed at start: how each column is read.
+pub fn describe<R: Read>(label: &str, r: &CsvSurfaceReader<R>, opts: &FileOptions) -> String {
+    let mut out = if r.format() == InputFormat::Csv {
+        csv_line(label, r, opts)
+    } else {
+        format!("input {label}: {}", r.format_note())
+    };
     if let Some(m) = &opts.mapping {
         out.push_str(&format!(", mapping {}", m.display()));
     }
@@ -278,7 +291,7 @@ pub fn csv_source(
     pace: Pace,
     opts: &FileOptions,
 ) -> anyhow::Result<Box<dyn CountedSource>> {
-    let reader = CsvSurfaceReader::from_path(path, opts.csv_options()?)
+    let reader = open_rig_file(path, opts.format, opts.csv_options()?)
         .with_context(|| format!("cannot read {}", path.display()))?;
     let label = path.display().to_string();
     eprintln!("{}", describe(&label, &reader, opts));

@@ -32,7 +32,7 @@ pub(super) enum Quoting {
 /// the last line terminator outside quotes) and fails with [`LineTooLong`] when it would exceed
 /// the limit. The bytes before the overflow are returned first, so every complete record
 /// before the over-long one is parsed; then every read fails.
-pub(super) struct LineBound<R> {
+pub(crate) struct LineBound<R> {
     pub(super) inner: R,
     limit: usize,
     delimiter: u8,

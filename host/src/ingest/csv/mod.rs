@@ -65,8 +65,8 @@
 
 use thiserror::Error;
 
-use super::Channel;
 use super::units::UnitError;
+use super::{Channel, InputFormat};
 
 mod line_bound;
 mod mapping;
@@ -193,6 +193,17 @@ pub enum CsvError {
         /// The shift of the new segment, s, or `None` (skip).
         shift_s: Option<f64>,
     },
+    /// A LAS or WITSML file that breaks its format's rules (or uses a part of it not read
+    /// here): what, and where.
+    #[error("line {line}: {format}: {message}")]
+    Format {
+        /// The format ([`InputFormat::name`]).
+        format: &'static str,
+        /// Line number (1-based), 0 if unknown.
+        line: u64,
+        /// What is wrong, with the text found.
+        message: String,
+    },
     /// A row with the wrong number of fields (row skipped).
     #[error("line {line}: {found} fields, header has {expected} (row skipped)")]
     FieldCount {
@@ -206,6 +217,15 @@ pub enum CsvError {
 }
 
 impl CsvError {
+    /// A structural problem of a LAS or WITSML file (a section, a header line, an element).
+    pub fn format(format: InputFormat, line: u64, message: impl Into<String>) -> Self {
+        CsvError::Format {
+            format: format.name(),
+            line,
+            message: message.into(),
+        }
+    }
+
     fn from_csv(e: &::csv::Error) -> Self {
         if let ::csv::ErrorKind::Io(io) = e.kind()
             && let Some(LineTooLong { line, limit_bytes }) =

@@ -13,8 +13,9 @@ use drilltwin_shared::SurfaceSample;
 use time::format_description::well_known::{Iso8601, Rfc3339};
 use time::{OffsetDateTime, PrimitiveDateTime};
 
+use super::super::las::LasRecords;
 use super::super::units::{Quantity, Unit, parse_unit};
-use super::super::{Channel, ChannelUpdate, clip, push_bounded};
+use super::super::{Channel, ChannelUpdate, InputFormat, clip, push_bounded};
 
 use super::*;
 
@@ -138,6 +139,57 @@ pub(super) struct Column {
 /// The input with the header line read ahead (for sniffing) and put back in front.
 type Ahead<R> = Chain<Cursor<Vec<u8>>, R>;
 
+/// Where the reader's records come from: CSV text, the `~A` lines of a LAS file, or records a
+/// whole-document parser made (a WITSML log). Each record carries its file line as its
+/// position, so every diagnostic names the line of the file it came from.
+pub(crate) enum Records<R> {
+    /// CSV (the `csv` crate under the line guard).
+    Csv(::csv::Reader<LineBound<Ahead<R>>>),
+    /// LAS `~A` data lines, read one at a time.
+    Las(LasRecords<R>),
+    /// Records already parsed (a WITSML `<logData>`).
+    Parsed(std::vec::IntoIter<::csv::StringRecord>),
+}
+
+/// The head of a table of rig data, whatever its format: the column names as written (for the
+/// mapping file) and with their units (`NAME [unit]`, for the column rule), and, for formats
+/// that name their index, the time column and how it is written.
+pub(crate) struct TableHead {
+    /// The format.
+    pub(crate) format: InputFormat,
+    /// What the format's own header said ([`CsvSurfaceReader::format_note`]).
+    pub(crate) note: String,
+    /// Column names as written (LAS / WITSML: the mnemonics).
+    pub(crate) raw_headers: Vec<String>,
+    /// Column names with their units.
+    pub(crate) headers: Vec<String>,
+    /// The index column and its time format, when the format names it.
+    pub(crate) index: Option<(usize, TimeFormat)>,
+    /// CSV: the delimiter (LAS: b' ', WITSML: b',').
+    pub(crate) delimiter: u8,
+    /// Whether `12,5` reads as 12.5.
+    pub(crate) decimal_comma: bool,
+    /// CSV: whether a units row was read.
+    pub(crate) units_row: bool,
+}
+
+/// A record that could not be read: the error, and whether it ends the file (I/O, a line
+/// over the limit) or only skips the row.
+type RecordError = (CsvError, bool);
+
+impl<R: Read> Records<R> {
+    /// Read the next record into `rec`; `Ok(false)` at the end.
+    fn read(&mut self, rec: &mut ::csv::StringRecord) -> Result<bool, RecordError> {
+        match self {
+            Records::Csv(r) => r
+                .read_record(rec)
+                .map_err(|e| (CsvError::from_csv(&e), e.is_io_error())),
+            Records::Las(r) => r.read(rec),
+            Records::Parsed(it) => Ok(it.next().map(|r| *rec = r).is_some()),
+        }
+    }
+}
+
 /// Time-going-back bookkeeping ([`TimeBack`]).
 #[derive(Debug, Clone, Copy, Default)]
 struct TimeTrack {
@@ -159,12 +211,14 @@ struct TimeTrack {
 /// Not strict: yields only `Ok` samples, except a fatal I/O error (yielded once, then the end).
 /// Strict: the first problem is yielded as `Err` and ends the iteration.
 pub struct CsvSurfaceReader<R> {
-    pub(super) rdr: ::csv::Reader<LineBound<Ahead<R>>>,
+    pub(super) rdr: Records<R>,
     opts: CsvOptions,
+    format: InputFormat,
+    format_note: String,
     delimiter: u8,
     decimal_comma: bool,
     units_row: bool,
-    pending: Option<Result<::csv::StringRecord, ::csv::Error>>,
+    pending: Option<Result<::csv::StringRecord, RecordError>>,
     time_track: TimeTrack,
     headers: Vec<String>,
     time_index: usize,
@@ -219,7 +273,7 @@ impl<R: Read> CsvSurfaceReader<R> {
         let pending = match rdr.read_record(&mut first) {
             Ok(true) => Some(Ok(first)),
             Ok(false) => None,
-            Err(e) => Some(Err(e)),
+            Err(e) => Some(Err((CsvError::from_csv(&e), e.is_io_error()))),
         };
         let decimal_comma = delimiter != b',';
         let units = match &pending {
@@ -232,10 +286,50 @@ impl<R: Read> CsvSurfaceReader<R> {
                 *h = with_unit_of_row(h, cell)?;
             }
         }
-        let mut time: Option<(usize, TimeFormat)> = None;
+        let head = TableHead {
+            format: InputFormat::Csv,
+            note: String::new(),
+            raw_headers,
+            headers,
+            index: None,
+            delimiter,
+            decimal_comma,
+            units_row: units.is_some(),
+        };
+        Self::assemble(
+            Records::Csv(rdr),
+            head,
+            if units.is_some() { None } else { pending },
+            opts,
+        )
+    }
+
+    /// The reader over `rdr` with the columns of `head` resolved by the column rule (or the
+    /// mapping); `pending` is a record read ahead.
+    pub(crate) fn assemble(
+        rdr: Records<R>,
+        head: TableHead,
+        pending: Option<Result<::csv::StringRecord, RecordError>>,
+        opts: CsvOptions,
+    ) -> Result<Self, CsvError> {
+        let TableHead {
+            format,
+            note,
+            raw_headers,
+            headers,
+            index,
+            delimiter,
+            decimal_comma,
+            units_row,
+        } = head;
+        let mut time: Option<(usize, TimeFormat)> = index;
         let mut columns: Vec<Column> = Vec::new();
         let mut ignored = Vec::new();
         for (index, header) in headers.iter().enumerate() {
+            if time.is_some_and(|(i, _)| i == index) {
+                // The log's own index (LAS: the first curve; WITSML: `indexCurve`).
+                continue;
+            }
             let mapped = opts
                 .mapping
                 .as_ref()
@@ -279,10 +373,12 @@ impl<R: Read> CsvSurfaceReader<R> {
         Ok(Self {
             rdr,
             opts,
+            format,
+            format_note: note,
             delimiter,
             decimal_comma,
-            units_row: units.is_some(),
-            pending: if units.is_some() { None } else { pending },
+            units_row,
+            pending,
             time_track: TimeTrack::default(),
             headers,
             time_index,
@@ -297,6 +393,17 @@ impl<R: Read> CsvSurfaceReader<R> {
             reported: 0,
             done: false,
         })
+    }
+
+    /// The file format read.
+    pub fn format(&self) -> InputFormat {
+        self.format
+    }
+
+    /// What the format's own header said (LAS: version, wrap, NULL, STRT/STOP/STEP; WITSML:
+    /// the log's name, index type and null value); empty for CSV.
+    pub fn format_note(&self) -> &str {
+        &self.format_note
     }
 
     /// The field delimiter in use (given, or sniffed from the header line).
@@ -719,7 +826,7 @@ impl<R: Read> Iterator for CsvSurfaceReader<R> {
                     Ok(true)
                 }
                 Some(Err(e)) => Err(e),
-                None => self.rdr.read_record(&mut self.record),
+                None => self.rdr.read(&mut self.record),
             };
             match read {
                 Ok(false) => {
@@ -727,11 +834,10 @@ impl<R: Read> Iterator for CsvSurfaceReader<R> {
                     return None;
                 }
                 Ok(true) => {}
-                Err(e) => {
-                    let err = CsvError::from_csv(&e);
+                Err((err, fatal)) => {
                     self.stats.rows += 1;
                     self.stats.rows_skipped += 1;
-                    if e.is_io_error() || self.opts.strict {
+                    if fatal || self.opts.strict {
                         self.done = true;
                         return Some(Err(err));
                     }

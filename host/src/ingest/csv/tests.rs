@@ -527,7 +527,10 @@ fn a_10_mb_line_fails_fast_with_bounded_memory() {
         }))
     );
     assert!(r.next().is_none());
-    let taken = r.rdr.get_ref().inner.get_ref().1.pos;
+    let Records::Csv(rdr) = &r.rdr else {
+        unreachable!("a CSV reader")
+    };
+    let taken = rdr.get_ref().inner.get_ref().1.pos;
     assert!(
         taken <= DEFAULT_MAX_LINE_BYTES + 64 * 1024,
         "read {taken} bytes of a 10 MB line"

@@ -1,8 +1,9 @@
 //! `tnd --overlay`: measured (bit depth, hook load) from a rig data file, classified by trip
 //! direction, and the friction factor that fits them best.
 //!
-//! The file goes through the rig-data CSV ingest (`crate::ingest::csv`: header-named channels
-//! with units, optional mapping file). Used are samples with a valid hook load and bit depth
+//! The file goes through the rig-data ingest (`crate::ingest::open_rig_file`: CSV, LAS 2.0 or
+//! a WITSML 1.4.1 log by extension or content; named channels with units, optional mapping
+//! file). Used are samples with a valid hook load and bit depth
 //! that are
 //!
 //! * not rotating: |surface speed| below [`ROTATING_RPM`] (a file without a speed column counts
@@ -25,8 +26,8 @@ use anyhow::Context;
 use drilltwin_shared::units::rad_s_to_rpm;
 
 use super::model::{Friction, Motion, Tnd};
-use crate::ingest::Channel;
-use crate::ingest::csv::{CsvMapping, CsvOptions, CsvSurfaceReader};
+use crate::ingest::csv::{CsvMapping, CsvOptions};
+use crate::ingest::{Channel, open_rig_file};
 
 /// Speed below which a sample counts as not rotating, rpm.
 pub const ROTATING_RPM: f64 = 5.0;
@@ -78,8 +79,8 @@ pub fn read(path: &Path, mapping: Option<&Path>) -> anyhow::Result<Overlay> {
     if let Some(m) = mapping {
         opts.mapping = Some(CsvMapping::from_path(m)?);
     }
-    let mut rdr = CsvSurfaceReader::from_path(path, opts)
-        .with_context(|| format!("overlay {}", path.display()))?;
+    let mut rdr =
+        open_rig_file(path, None, opts).with_context(|| format!("overlay {}", path.display()))?;
     let chans: Vec<Channel> = rdr.channels().iter().map(|c| c.0).collect();
     for need in [Channel::HookLoad, Channel::BitDepth] {
         anyhow::ensure!(
