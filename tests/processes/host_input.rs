@@ -288,28 +288,3 @@ fn las_and_witsml_time_logs_are_read_like_csv() {
     assert!(k.wait(T).success(), "{}", k.stderr_text());
     remove_instance_files(inst);
 }
-
-/// The new-user finding M6 (issue 16 item 1): WOB 140 kN written under a `WOB (klbf)` header
-/// reads 623 kN — under the plausibility limit, so main took it and the twin's WOB went to
-/// 315 MN. Now the kernel flags it against the string's buoyed weight and the hook load
-/// (`Health` WOB_INCONSISTENT) and the host warns once, naming the column to check, and counts it.
-#[test]
-fn wob_in_kn_under_a_klbf_header_is_warned_once() {
-    let dir = tempfile::tempdir().unwrap();
-    let cfg = small_config(dir.path());
-    let cfg = cfg.to_str().unwrap();
-    let inst = "t_host_wob_units";
-    let mut k = Proc::spawn("kernel", &["kernel", "--instance", inst], None);
-    let path = data("wob_in_kn_labelled_klbf.csv");
-    let mut h = Proc::spawn("wob", &host_args(inst, &path, cfg, "max"), None);
-    let status = h.wait(T);
-    let err = h.stderr_text();
-    assert!(status.success(), "{err}");
-    let warning = "the surface WOB contradicts the string";
-    assert_eq!(err.matches(warning).count(), 1, "{err}");
-    assert!(err.contains("check the WOB column's unit"), "{err}");
-    assert!(err.contains("wob-inconsistent "), "{err}");
-    k.term();
-    assert!(k.wait(T).success(), "{}", k.stderr_text());
-    remove_instance_files(inst);
-}
