@@ -11,7 +11,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 SECS="${1:-20}"
-TARGETS="${FUZZ_TARGETS:-kernel_input wits0 csv_ingest config_toml recording_reader}"
+TARGETS="${FUZZ_TARGETS:-kernel_input wits0 csv_ingest config_toml recording_reader las_ingest witsml_log csv_mapping}"
 CORPUS="${FUZZ_CORPUS_DIR:-$PWD/fuzz/corpus}"
 
 rustup toolchain list | grep -q '^nightly' || rustup toolchain install nightly --profile minimal
