@@ -74,12 +74,15 @@ const HOST_EXAMPLES: &str = "\
 Examples:
   drilltwin kernel --instance rig1 &
   drilltwin host --instance rig1 --input rig.csv --out est.csv --pace max
+  drilltwin host --instance rig1 --input edr_time_log.las --mapping rig.toml --pace max
   drilltwin host --instance rig1 --input wits0:tcp://10.0.0.5:5000 --wits-units fps --record live.rec
   cat feed.wits | drilltwin host --instance rig1 --input wits0:- --rate-hz 1
 
 A CSV file needs a time column (`t_s` in seconds, or `time` with ISO 8601 date-times) and a
 surface-speed column with its unit (e.g. `rpm (rpm)`); a file without one, or without a usable
-row, is refused. The first 10 input problems (line, column, value) are printed as warnings.";
+row, is refused. The first 10 input problems (line, column, value) are printed as warnings.
+LAS 2.0 and WITSML 1.4.1 time logs are read the same way, curve by curve (`MNEM [UNIT]`);
+the format comes from the extension (.las, .xml) or the content, or `--format`.";
 
 /// drilltwin — an onboard digital twin of a rotating drill string.
 #[derive(Debug, Parser)]

@@ -276,7 +276,7 @@ impl<R: Read> Iterator for It<R> {
         match item {
             Some(Ok(s)) => Some(s),
             Some(Err(e)) => {
-                log::warn!("CSV input ends: {e}");
+                log::warn!("input ends: {e}");
                 None
             }
             None => None,

@@ -1,7 +1,7 @@
 //! LAS reader: sections, the index, nulls, bad cells, and the error messages (line, curve,
 //! value).
 
-use drilltwin_shared::units::{KLBF, KNM};
+use drilltwin_shared::units::{KFT_LBF, KLBF};
 
 use super::super::Channel;
 use super::super::csv::{CsvError, CsvOptions, CsvSurfaceReader, TimeFormat};
@@ -75,7 +75,7 @@ fn curves_units_nulls_and_bad_cells() {
     assert_eq!(r.ignored_columns(), ["MYST [xx]"]);
     let s: Vec<_> = r.by_ref().map(Result::unwrap).collect();
     assert_eq!(s.len(), 3);
-    assert!((s[0].surface_torque_nm - 10.0 * KFT_LBF_N_M).abs() < 1e-6);
+    assert!((s[0].surface_torque_nm - 10.0 * KFT_LBF).abs() < 1e-6);
     assert!((s[0].wob_n - 31.5 * KLBF).abs() < 1e-6);
     assert_eq!(Channel::SurfaceSpeed.get(&s[1]), None, "NULL is null");
     assert_eq!(
@@ -91,8 +91,6 @@ fn curves_units_nulls_and_bad_cells() {
     // The header has 20 lines; the comment and the blank line count.
     assert_eq!(d, ["line 25, column `STOR [kft.lbf]`: bad value `x`"]);
 }
-
-const KFT_LBF_N_M: f64 = drilltwin_shared::units::KFT_LBF;
 
 #[test]
 fn date_time_index_forms() {
@@ -218,5 +216,4 @@ fn header_lines_split() {
         Some(("STOR", "kft.lbf", ""))
     );
     assert_eq!(split_line("no dot here"), None);
-    let _ = KNM;
 }

@@ -69,11 +69,12 @@ pub struct TndArgs {
     /// Output folder.
     #[arg(long, default_value = "./drilltwin-tnd")]
     pub out: PathBuf,
-    /// Rig data file (CSV, as `drilltwin host` reads) with hook load and bit depth: plotted over
-    /// the lines, and the best friction factor per trip direction printed.
+    /// Rig data file (CSV, LAS 2.0 or WITSML 1.4.1 log, as `drilltwin host` reads) with hook
+    /// load and bit depth: plotted over the lines, and the best friction factor per trip
+    /// direction printed.
     #[arg(long)]
     pub overlay: Option<PathBuf>,
-    /// Column mapping file (TOML) for the overlay CSV.
+    /// Column mapping file (TOML) for the overlay file.
     #[arg(long)]
     pub mapping: Option<PathBuf>,
     /// Do not draw the PNG chart.
