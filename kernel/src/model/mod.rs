@@ -1,6 +1,10 @@
 //! Validated configuration → immutable SI model: section properties on the mesh (MODEL.md §1.2,
 //! §9.3; a section's `linear_mass_kg_m` replaces the body's ρA in its mass and weight), buoyed
-//! weight (§1.3), fluid damping coefficients (§1.5), contact walls (§6), probes.
+//! weight (§1.3), fluid damping coefficients (§1.5), contact walls (§6), probes, and the string
+//! placed in the surveyed well ([`placement`]: inclination, curvature, TVD and the hole section
+//! per node; issue 13 item 2). A wall's clearance and μ_w come from the hole section at the
+//! node's depth when the configuration lists `[[well.hole]]` sections, else from the string
+//! section's hole as before.
 //!
 //! Configuration units are converted here, through `drilltwin_shared::units`, and in two
 //! parameter constructors: [`crate::loads::tool::Pulses::from_config`] (called from here) and
@@ -16,7 +20,7 @@
 use core::f64::consts::PI;
 
 use drilltwin_shared::config::{
-    BitAxial, BitLawKind, Config, ConfigError, ContactLaw, MassModel, SectionKind,
+    BitAxial, BitLawKind, Config, ConfigError, ContactLaw, FrictionLaw, MassModel, SectionKind,
 };
 use drilltwin_shared::units::{
     G_CM3, G_STANDARD, GPA, MPA, kn_to_n, knm_to_nm, mm_to_m, rpm_to_rad_s,
@@ -29,8 +33,10 @@ use crate::loads::tool::Pulses;
 
 pub mod element;
 pub mod mesh;
+pub mod placement;
 
 use mesh::Mesh;
+use placement::Placement;
 
 /// Per-element section properties, SI.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -72,6 +78,8 @@ pub struct Model<const N: usize> {
     pub depth: [f64; N],
     /// Contact wall at each node (`None`: not a contact node, i.e. the bit).
     pub wall: [Option<Wall>; N],
+    /// The string in the surveyed well (`None`: no survey, the vertical hole of the paper).
+    pub placement: Option<Placement<N>>,
     /// Mass consistent (true) or lumped.
     pub consistent: bool,
     /// Bit law.
@@ -212,9 +220,31 @@ impl<const N: usize> Model<N> {
                     damping: cfg.contact.damping_n_s_m,
                     friction: cfg.contact.friction,
                     reg_speed: cfg.contact.friction_reg_speed_m_s,
+                    friction_nominal: cfg.contact.friction,
+                    sliding: cfg.contact.friction_law == FrictionLaw::Sliding,
                 });
             }
         }
+
+        // The surveyed well at the nodes; with listed hole sections the wall follows them.
+        let surveyed = !cfg.well.survey.is_empty();
+        let placement = if surveyed || !cfg.well.hole.is_empty() {
+            let well = crate::well::Well::from_config(cfg)?;
+            let (placement, pts) = Placement::sample(&well, &depth);
+            if !cfg.well.hole.is_empty() {
+                for (e, w) in wall.iter_mut().enumerate() {
+                    if let Some(w) = w {
+                        let contact_d = 2.0 * w.radius;
+                        w.clearance = (pts[e].hole.diameter - contact_d) / 2.0;
+                        w.friction = pts[e].hole.friction;
+                        w.friction_nominal = pts[e].hole.friction;
+                    }
+                }
+            }
+            surveyed.then_some(placement)
+        } else {
+            None
+        };
 
         // Probes: the node at the top of a section is the lower node of the element above it.
         let top_node_of = |s: usize| mesh.first_element(s).checked_sub(1);
@@ -258,6 +288,7 @@ impl<const N: usize> Model<N> {
             elem,
             depth,
             wall,
+            placement,
             consistent: cfg.sim.mass == MassModel::Consistent,
             bit: BitLaw {
                 mu_c: b.mu_c,

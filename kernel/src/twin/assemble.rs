@@ -12,6 +12,16 @@
 //!   C(a1 u + a4 u̇ + a5 ü)` (§7, eq. 13) for all three groups, with the fluid drag on the rigid
 //!   rotation, eccentric-mass loads (§1.4) and tool pulses (§5, eq. 4), and the predictor as the
 //!   first iterate.
+//! * `hole_loads` (a surveyed well, `crate::model::placement`): the lateral loads of the
+//!   curved, inclined hole on each node's tributary length ℓ_i (soft string: Johancsik et al.,
+//!   SPE 11380, 1984; Aadnøy et al., JCPT 49(10), 2010) — the lateral weight `−q sin i · ℓ_i`
+//!   toward the low side (constant, `System::lat_gravity`) and the effective tension ×
+//!   curvature `Σ_e N_e κ_i L_e/2` toward the inside of the bend, with the element forces N_e of
+//!   the state at the start of the step (explicit in the axial state: the tension follows the
+//!   dynamic axial state, a trip's drag included). The axial weight on a surveyed path is
+//!   `q ΔTVD_e / 2` per element end (`q cos i` integrated exactly), in [`System::assemble`];
+//!   the buoyancy stays the factor method of §1.3. Not modelled: the bending pre-load EI·κ of
+//!   pipe bent to the hole (stiff string).
 
 use drilltwin_shared::config::{GeometricUpdate, Solver};
 use drilltwin_shared::wire::Health;
@@ -51,6 +61,21 @@ impl<const N: usize> Twin<N> {
         let up = if e > 0 { self.to.x[e - 1] } else { 0.0 };
         let p = &self.model.elem[e];
         p.gj * (self.to.x[e] - up) / p.length
+    }
+
+    /// The curved, inclined hole's lateral load on node `i` (module head), (high side, right),
+    /// N: lateral weight and effective tension × curvature from the current axial state. Zero
+    /// without a survey.
+    pub(super) fn hole_loads(&self, i: usize) -> [f64; 2] {
+        let Some(pl) = &self.model.placement else {
+            return [0.0; 2];
+        };
+        let mut tl = self.element_force(i) * self.model.elem[i].length * 0.5;
+        if i + 1 < N {
+            tl += self.element_force(i + 1) * self.model.elem[i + 1].length * 0.5;
+        }
+        let k = pl.curvature[i];
+        [self.sys.lat_gravity[i] + k[0] * tl, k[1] * tl]
     }
 
     /// Refresh the effective lateral blocks with the geometric stiffness of this step and invert
@@ -175,6 +200,14 @@ impl<const N: usize> Twin<N> {
                     self.work.la_r[i][1] += me * (w * w * s - acc * c);
                 }
             }
+            // The curved, inclined hole.
+            if self.model.placement.is_some() {
+                for i in 0..N - 1 {
+                    let f = self.hole_loads(i);
+                    self.work.la_r[i][0] += f[0];
+                    self.work.la_r[i][1] += f[1];
+                }
+            }
             // Bit lateral restraint.
             self.work.la_r[N - 1][0] = 0.0;
             self.work.la_r[N - 1][1] = 0.0;
@@ -243,6 +276,7 @@ impl<const N: usize> System<N> {
             la_hat: Blocks::zeros(),
             la_dinv: [M4::zeros(); N],
             gravity: [0.0; N],
+            lat_gravity: [0.0; N],
             top_gravity: 0.0,
             top_tors_drag: 0.0,
             ecc: [0.0; N],
@@ -274,19 +308,31 @@ impl<const N: usize> System<N> {
                 &element::lateral_mass(p.m_lat, l, model.consistent),
             );
             let half = |x: f64| x * l / 2.0;
-            s.gravity[e] += half(p.q);
+            // Axial weight: q L/2 per element end in the vertical hole, q ΔTVD/2 on a path.
+            let g_half = match &model.placement {
+                Some(pl) => p.q * pl.delta_tvd(e) / 2.0,
+                None => half(p.q),
+            };
+            // Lateral weight toward the low side, −q sin i at the node, per element end.
+            if let Some(pl) = &model.placement {
+                s.lat_gravity[e] -= half(p.q) * pl.sin_inc[e];
+                if e > 0 {
+                    s.lat_gravity[e - 1] -= half(p.q) * pl.sin_inc[e - 1];
+                }
+            }
+            s.gravity[e] += g_half;
             s.ax_c[e] += half(p.c_axial);
             s.to_c[e] += half(p.c_tors);
             s.la_c[e] += half(p.c_lat);
             s.ecc[e] += half(p.rho_a) * p.eccentricity;
             if e > 0 {
-                s.gravity[e - 1] += half(p.q);
+                s.gravity[e - 1] += g_half;
                 s.ax_c[e - 1] += half(p.c_axial);
                 s.to_c[e - 1] += half(p.c_tors);
                 s.la_c[e - 1] += half(p.c_lat);
                 s.ecc[e - 1] += half(p.rho_a) * p.eccentricity;
             } else {
-                s.top_gravity = half(p.q);
+                s.top_gravity = g_half;
                 s.top_tors_drag = half(p.c_tors);
             }
         }

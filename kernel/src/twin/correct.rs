@@ -77,10 +77,12 @@ impl<const N: usize> Twin<N> {
         }
         // Only written when the scale moved (a loop over every node's wall otherwise costs
         // ≈ 8 Ir per node on every step: benches/README, gungraun).
-        let mu_w = self.mu_wall_nominal * self.estimator.wall_friction_scale();
+        let scale = self.estimator.wall_friction_scale();
+        let mu_w = self.mu_wall_nominal * scale;
         if mu_w != self.mu_wall_applied {
+            // Each wall's own (hole section's) μ_w, scaled.
             for wall in self.model.wall.iter_mut().flatten() {
-                wall.friction = mu_w;
+                wall.friction = wall.friction_nominal * scale;
             }
             self.mu_wall_applied = mu_w;
         }

@@ -223,7 +223,8 @@ impl<const N: usize> Twin<N> {
             model,
         };
         twin.assemble_motor();
-        twin.lateral_live = twin.sys.any_ecc;
+        // A surveyed well loads the lateral DOFs from the start (weight, tension × curvature).
+        twin.lateral_live = twin.sys.any_ecc || twin.model.placement.is_some();
         twin.buoyed_weight = twin.sys.top_gravity + twin.sys.gravity.iter().sum::<f64>();
         twin.calibrate_bit();
         twin.rock_u = twin.rock_position(twin.model.wob);

@@ -150,6 +150,8 @@ impl<const N: usize> Twin<N> {
             speed_rad_s: self.omega + self.to.v[i],
             accel_rad_s2: self.to.a[i],
             contact_n: self.work.contact[i].normal,
+            contact_axial_n: self.work.contact[i].axial,
+            contact_torque_nm: self.work.contact[i].torque,
         })
     }
 

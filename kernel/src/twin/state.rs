@@ -81,6 +81,10 @@ pub struct NodeState {
     pub accel_rad_s2: f64,
     /// Contact normal force, N.
     pub contact_n: f64,
+    /// Axial wall friction force on the node (+ down), N (0 with the paper's friction law).
+    pub contact_axial_n: f64,
+    /// Wall friction moment about the string axis, N·m.
+    pub contact_torque_nm: f64,
 }
 
 /// The paper's four probe positions.
@@ -121,6 +125,9 @@ pub(crate) struct System<const N: usize> {
     pub la_dinv: [M4; N],
     /// Constant gravity loads on the axial DOFs, N.
     pub gravity: [f64; N],
+    /// Lateral weight toward the low side on the high-side DOF, −q sin i per node, N (zero
+    /// without a survey).
+    pub lat_gravity: [f64; N],
     /// Wellhead share: gravity of the top half element (N), fluid torsional drag (N·m·s/rad).
     pub top_gravity: f64,
     pub top_tors_drag: f64,
@@ -153,6 +160,9 @@ pub(crate) struct Work<const N: usize> {
     /// (`FRICTION_FLIP`, `ENTERED` in `solve/direct.rs`): the next linearisation is safeguarded
     /// accordingly.
     pub contact_change: [u8; N],
+    /// The axial factorisation with the axial wall friction's tangent (direct solver, the
+    /// sliding law).
+    pub ax_fric: Factor<N>,
     /// The step whose lateral factorisation `la_sinv`/`la_w` holds (direct solver).
     pub factored_step: u64,
     /// First row from which `la_sinv`/`la_w` do not hold this step's constant lateral matrix
@@ -186,6 +196,10 @@ impl<const N: usize> Work<N> {
             la_tmp: [V4::zeros(); N],
             co_sinv: [M5::zeros(); N],
             contact_change: [0; N],
+            ax_fric: Factor {
+                inv: [0.0; N],
+                cp: [0.0; N],
+            },
             factored_step: u64::MAX,
             la_fact_from: N,
             la_sinv: [M4::zeros(); N],

@@ -5,6 +5,21 @@
 //! slipping bit, §4, or the depth-of-cut law's torque at W0 with its bottom-hole profile seated
 //! under the bit, `cut.rs`). The rock position u_r that gives a set-point W0 comes from the string's
 //! static compliance at the bit, calibrated once.
+//!
+//! In a surveyed well (`crate::model::placement`) the axial solve is the soft-string tension
+//! of the path (gravity `q ΔTVD`; no axial friction at rest or in steady rotation, where the
+//! axial sliding speed is zero), and the string is then laid on the wall in one bounded pass,
+//! node by node (`place_in_hole`): the lateral load of the hole `f` (lateral weight and T·κ of
+//! that tension, `Twin::hole_loads`) is balanced by the wall — turning, by the wall's normal
+//! force and the friction of the spin together, `f = F_n (n + μ_w s t)`, so the contact normal
+//! is `f̂` turned back by `atan(μ_w s)` and `F_n = |f| / √(1 + μ_w² s²)` (s = sgn_ε of the
+//! sliding speed R_s Ω, or its smooth resolved form) — at radius `r = δ + (F_n/K_h)^{2/3}`
+//! (`δ + F_n/K_c` for the linear law). Turning, the wind-up takes the friction moments
+//! `T_f = −μ_w s F_n R_s` of those contacts too. Each node's balance is exact for the string
+//! as a chain of independent nodes; what the bending and geometric stiffness between nodes at
+//! different offsets add is left to the first steps (a small transient, measured in
+//! `tests/physics/curved_hole.rs`), not iterated here. Not done with a mud motor (its steady
+//! state re-solves the torsion without the wall's moments).
 
 use super::Twin;
 use crate::loads::bit::Axial;
@@ -104,10 +119,78 @@ impl<const N: usize> Twin<N> {
             0.0
         };
         self.work.contact = [ContactForce::default(); N];
+        if self.model.placement.is_some() {
+            self.place_in_hole(omega);
+        }
         // With a mud motor the torsional part is solved again with the motor's steady speed.
         self.motor_static_state(omega, w0);
         if let Some(law) = self.model.cut {
             self.seat_profile(&law, w0);
+        }
+    }
+
+    /// Lay the string on the wall of the surveyed hole at spin `omega` (module head): lateral
+    /// positions and contact states per node, and turning, the wind-up with the wall's friction
+    /// moments. One pass over the nodes (bounded).
+    fn place_in_hole(&mut self, omega: f64) {
+        let nm = self.nm;
+        for i in 0..N - 1 {
+            let Some(wall) = self.model.wall[i] else {
+                continue;
+            };
+            let f = self.hole_loads(i);
+            let f_mag = libm::sqrt(f[0] * f[0] + f[1] * f[1]);
+            if !(f_mag > 0.0) || !f_mag.is_finite() {
+                continue;
+            }
+            // The friction direction of the spin alone (no axial or whirl sliding).
+            let vc = wall.radius * omega;
+            let s = if wall.sliding {
+                vc / libm::sqrt(vc * vc + wall.reg_speed * wall.reg_speed)
+            } else if libm::fabs(vc) >= wall.reg_speed {
+                if vc > 0.0 { 1.0 } else { -1.0 }
+            } else {
+                vc / wall.reg_speed
+            };
+            let m = wall.friction * s;
+            let root = libm::sqrt(1.0 + m * m);
+            let f_n = f_mag / root;
+            // n = f̂ turned by −atan(m): cos = 1/root, sin = m/root.
+            let (fy, fz) = (f[0] / f_mag, f[1] / f_mag);
+            let n = [(fy + m * fz) / root, (fz - m * fy) / root];
+            let pen = if wall.hertz {
+                libm::pow(f_n / wall.stiffness, 2.0 / 3.0)
+            } else {
+                f_n / wall.stiffness
+            };
+            let r = wall.clearance + pen;
+            self.la.x[i][0] = r * n[0];
+            self.la.x[i][1] = r * n[1];
+            self.work.contact[i] = wall.evaluate(
+                [self.la.x[i][0], self.la.x[i][1]],
+                [0.0, 0.0],
+                omega,
+                0.0,
+                nm.a1,
+            );
+        }
+        self.work.la_x = self.la.x;
+        if omega != 0.0 {
+            let mut r = [0.0; N];
+            for (i, ri) in r.iter_mut().enumerate() {
+                *ri = -self.sys.to_c[i] * omega + self.work.contact[i].torque;
+            }
+            r[N - 1] -= self.work.bit_torque;
+            let mut w = [0.0; N];
+            thomas(
+                &self.sys.to_k.d,
+                &self.sys.to_k.o,
+                &r,
+                None,
+                &mut self.to.x,
+                &mut w,
+            );
+            self.work.to_x = self.to.x;
         }
     }
 

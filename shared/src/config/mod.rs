@@ -473,6 +473,20 @@ pub enum ContactLaw {
     Linear,
 }
 
+/// The wall friction law of a contact node (`contact.friction_law`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrictionLaw {
+    /// The paper's eqs. 7–8: circumferential friction only, `−μ_w F_n sgn_ε(v_rel)` with
+    /// `sgn_ε(s) = s / max(|s|, v_ε)` (no axial drag). The embedded paper case.
+    Paper,
+    /// Friction resolved along the contact point's sliding velocity, axial and circumferential
+    /// (Johancsik et al. 1984): `F = −μ_w F_n v_s / √(|v_s|² + v_ε²)` with `v_s = (u̇_abs,
+    /// R_s θ̇x + whirl)`, smooth (C¹) in both components. For deviated wells: it gives the axial
+    /// drag that separates pick-up from slack-off.
+    Sliding,
+}
+
 /// Wellbore contact (MODEL.md §6).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -489,6 +503,8 @@ pub struct Contact {
     pub damping_n_s_m: f64,
     /// Friction regularisation speed v_ε, m/s.
     pub friction_reg_speed_m_s: f64,
+    /// Wall friction law: the paper's circumferential-only law or the resolved sliding law.
+    pub friction_law: FrictionLaw,
 }
 
 impl Default for Contact {
@@ -500,6 +516,7 @@ impl Default for Contact {
             law: ContactLaw::Hertz,
             damping_n_s_m: 5.0e4,
             friction_reg_speed_m_s: 1.0e-3,
+            friction_law: FrictionLaw::Paper,
         }
     }
 }

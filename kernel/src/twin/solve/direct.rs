@@ -51,6 +51,19 @@
 //! `max_sweeps`, until the increment test of §8.2 passes — the same fixed point as converged
 //! node iteration.
 //!
+//! **Axial wall friction** (the resolved sliding law, `contact.friction_law = "sliding"`,
+//! [`crate::loads::contact`]): its axial part `F_a(u̇, v_c)` is smooth (C¹), so the axial chain
+//! takes its Newton tangent on the diagonal, `K̂_ii − a1 ∂F_a/∂u̇`, right-hand side
+//! `R̂_i + F_a − a1 ∂F_a/∂u̇ u_i`, refactored from the first contact row down (O(N) per
+//! iteration) and still condensed onto the bit; the circumferential part enters the coupled
+//! chain through the same `T_f`, `∂T_f/∂θ̇` as the paper's law (`s = v_c/S`, `s′ = ∂g_c/∂v_c`).
+//! The cross term `∂F_a/∂v_c` between the axial and the coupled chain is left to the outer
+//! iteration (block Gauss–Seidel: the axial pass uses the circumferential speed of the last
+//! iterate, the coupled pass the axial speed of this one); measured to converge as well as the
+//! coupled 6×6 alternative would need (`tests/robustness`, the deviated heavy-contact test).
+//! The paper's law has no axial friction: the axial pass is then the constant factorisation,
+//! bit for bit as before.
+//!
 //! Without contact the lateral factorisation is computed once per step and reused.
 
 use crate::solver::{M4, M5, V4, V5, block_factor_from, block_factor_rows, block_solve, inverse5};
@@ -99,16 +112,43 @@ impl<const N: usize> Twin<N> {
             let mut delta = [0.0f64; 2];
 
             // Axial chain condensed onto the bit; the rock spring / WOB law solves its row.
-            let (kc, bc) = self.sys.ax_fact.condense(
-                &self.sys.ax_hat.o,
-                &self.work.ax_r,
-                self.sys.ax_hat.d[b],
-                &mut self.work.scratch_c,
-            );
+            // With axial wall friction (the sliding law) its contact rows carry the friction's
+            // Newton tangent (module head), refactored from the first such row down.
+            let first_drag = if self.lateral_live {
+                self.work.contact[..b]
+                    .iter()
+                    .position(|c| c.axial_rate != 0.0)
+            } else {
+                None
+            };
+            let (kc, bc) = match first_drag {
+                None => self.sys.ax_fact.condense(
+                    &self.sys.ax_hat.o,
+                    &self.work.ax_r,
+                    self.sys.ax_hat.d[b],
+                    &mut self.work.scratch_c,
+                ),
+                Some(first) => {
+                    self.linearise_axial_friction(first);
+                    self.work.ax_fric.condense(
+                        &self.sys.ax_hat.o,
+                        &self.work.scratch_a,
+                        self.sys.ax_hat.d[b],
+                        &mut self.work.scratch_c,
+                    )
+                }
+            };
             let (u, f) = self.bit_axial_row(kc, bc);
-            self.sys
-                .ax_fact
-                .back_substitute(&mut self.work.scratch_c, u);
+            match first_drag {
+                None => self
+                    .sys
+                    .ax_fact
+                    .back_substitute(&mut self.work.scratch_c, u),
+                Some(_) => self
+                    .work
+                    .ax_fric
+                    .back_substitute(&mut self.work.scratch_c, u),
+            }
             self.work.bit_force = f;
             for i in 0..N {
                 delta[0] = delta[0].max(libm::fabs(self.work.scratch_c[i] - self.work.ax_x[i]));
@@ -164,6 +204,24 @@ impl<const N: usize> Twin<N> {
         (k, eps)
     }
 
+    /// The axial chain with the axial wall friction linearised at the current iterate (rows
+    /// from `first` down): diagonal `K̂_ii − a1 ∂F_a/∂u̇` into `scratch_d`, right-hand side
+    /// `R̂_i + F_a − a1 ∂F_a/∂u̇ u_i` into `scratch_a`, and the factorisation into `ax_fric`
+    /// (the constant one above `first`).
+    fn linearise_axial_friction(&mut self, first: usize) {
+        let a1 = self.nm.a1;
+        for i in 0..N {
+            let c = &self.work.contact[i];
+            let k = c.axial_rate * a1;
+            self.work.scratch_d[i] = self.sys.ax_hat.d[i] - k;
+            self.work.scratch_a[i] = self.work.ax_r[i] + c.axial - k * self.work.ax_x[i];
+        }
+        self.work.ax_fric = self.sys.ax_fact;
+        self.work
+            .ax_fric
+            .refactor_from(&self.work.scratch_d, &self.sys.ax_hat.o, first);
+    }
+
     /// Evaluate the wall contact of every node at the current iterate (`la_x`, `to_x`), and with
     /// `track_flips` note the nodes whose friction jumped across its band since the last
     /// evaluation. Returns whether any node is in contact.
@@ -174,7 +232,8 @@ impl<const N: usize> Twin<N> {
             if let Some(wall) = self.model.wall[i] {
                 let x = self.work.la_x[i];
                 let spin = self.spin(i, self.work.to_x[i]);
-                let c = wall.evaluate([x[0], x[1]], self.la_pos_vel(i, &x), spin, nm.a1);
+                let ua = self.axial_speed(i, self.work.ax_x[i]);
+                let c = wall.evaluate([x[0], x[1]], self.la_pos_vel(i, &x), spin, ua, nm.a1);
                 any |= c.normal > 0.0;
                 let old = self.work.contact[i];
                 let mut change = 0u8;

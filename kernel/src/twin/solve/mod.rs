@@ -192,6 +192,16 @@ impl<const N: usize> Twin<N> {
                 .velocity(phi, self.to.x[i], self.to.v[i], self.to.a[i])
     }
 
+    /// Absolute axial speed of node i for a trial displacement: the stored (relative to the
+    /// top) speed plus the top's feed speed (the stretch formulation; the wall friction acts on
+    /// the absolute sliding).
+    pub(super) fn axial_speed(&self, i: usize, u: f64) -> f64 {
+        self.loads.top_v
+            + self
+                .nm
+                .velocity(u, self.ax.x[i], self.ax.v[i], self.ax.a[i])
+    }
+
     /// Increment scales max|x − x_t| for translations and rotations at the current iterate.
     pub(super) fn increment_scales(&self) -> (f64, f64) {
         let (mut tr, mut rot) = (0.0f64, 0.0f64);

@@ -3,7 +3,9 @@
 //! (bit → top), always using the newest neighbour values.
 //!
 //! At each node the three DOF groups are relaxed in turn:
-//! * axial: `u_i = (R̂_i − K̂_{i,i±1} u_{i±1}) / K̂_ii`, at the bit with the rock spring (§3.2);
+//! * axial: `u_i = (R̂_i − K̂_{i,i±1} u_{i±1}) / K̂_ii`, at the bit with the rock spring (§3.2),
+//!   at a contact node with the sliding law's axial wall friction (`crate::loads::contact`)
+//!   linearised in the axial speed (2 local Newton steps);
 //! * torsion: the same, at the bit with the stick/slip procedure (§4), at a contact node with
 //!   the friction moment linearised in the spin (2 local Newton steps);
 //! * lateral: `x_i = K̂_ii⁻¹ (R̂_i − K̂_{i,i±1} x_{i±1})`, then the contact check (§6): a node past
@@ -61,7 +63,23 @@ impl<const N: usize> Twin<N> {
             self.work.bit_force = f;
             u
         } else {
-            (self.work.ax_r[i] - self.sys.ax_hat.off_mul(&self.work.ax_x, i)) / self.sys.ax_hat.d[i]
+            let b = self.work.ax_r[i] - self.sys.ax_hat.off_mul(&self.work.ax_x, i);
+            let d = self.sys.ax_hat.d[i];
+            match self.model.wall[i] {
+                // Axial wall friction (the sliding law): local Newton on the node's row.
+                Some(wall) if wall.sliding && self.work.contact[i].normal > 0.0 => {
+                    let c = self.work.contact[i];
+                    let vc = wall.radius * self.spin(i, self.work.to_x[i]) + c.whirl;
+                    let mut u = self.work.ax_x[i];
+                    for _ in 0..FRICTION_NEWTON {
+                        let (f, rate) = wall.friction_axial(c.normal, vc, self.axial_speed(i, u));
+                        let k = rate * nm.a1;
+                        u = (b + f - k * u) / (d - k);
+                    }
+                    u
+                }
+                _ => b / d,
+            }
         };
         delta[0] = delta[0].max(libm::fabs(u - self.work.ax_x[i]));
         self.work.ax_x[i] = u;
@@ -79,9 +97,10 @@ impl<const N: usize> Twin<N> {
                 Some(wall) if self.work.contact[i].normal > 0.0 => {
                     let normal = self.work.contact[i].normal;
                     let whirl = self.work.contact[i].whirl;
+                    let ua = self.axial_speed(i, u);
                     let mut phi = self.work.to_x[i];
                     for _ in 0..FRICTION_NEWTON {
-                        let (t, rate) = wall.friction_torque(normal, whirl, self.spin(i, phi));
+                        let (t, rate) = wall.friction_torque(normal, whirl, self.spin(i, phi), ua);
                         let k = rate * nm.a1;
                         phi = (b + t - k * phi) / (d - k);
                     }
@@ -107,7 +126,8 @@ impl<const N: usize> Twin<N> {
             let mut x = dinv * b;
             if let Some(wall) = self.model.wall[i] {
                 let spin = self.spin(i, phi);
-                let mut c = wall.evaluate([x[0], x[1]], self.la_pos_vel(i, &x), spin, nm.a1);
+                let ua = self.axial_speed(i, u);
+                let mut c = wall.evaluate([x[0], x[1]], self.la_pos_vel(i, &x), spin, ua, nm.a1);
                 if c.penetration > 0.0 {
                     for _ in 0..CONTACT_NEWTON {
                         let n4 = V4::new(c.n[0], c.n[1], 0.0, 0.0);
@@ -116,7 +136,7 @@ impl<const N: usize> Twin<N> {
                         let y = dinv * rhs;
                         let z = dinv * n4;
                         x = y - z * (c.tangent * n4.dot(&y) / (1.0 + c.tangent * n4.dot(&z)));
-                        c = wall.evaluate([x[0], x[1]], self.la_pos_vel(i, &x), spin, nm.a1);
+                        c = wall.evaluate([x[0], x[1]], self.la_pos_vel(i, &x), spin, ua, nm.a1);
                     }
                 }
                 self.work.contact[i] = c;
