@@ -8,6 +8,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod curved_hole;
 mod dt_fidelity;
 mod estimator;
 mod mixed_recovery;

@@ -16,7 +16,8 @@
 //!   curved, inclined hole on each node's tributary length ℓ_i (soft string: Johancsik et al.,
 //!   SPE 11380, 1984; Aadnøy et al., JCPT 49(10), 2010) — the lateral weight `−q sin i · ℓ_i`
 //!   toward the low side (constant, `System::lat_gravity`) and the effective tension ×
-//!   curvature `Σ_e N_e κ_i L_e/2` toward the inside of the bend, with the element forces N_e of
+//!   curvature `N↑ b↑ + N↓ b↓` toward the inside of the bend (`b` the bend of the centre line
+//!   over each half element, `∫κ ds`: `crate::model::placement`), with the element forces N of
 //!   the state at the start of the step (explicit in the axial state: the tension follows the
 //!   dynamic axial state, a trip's drag included). The axial weight on a surveyed path is
 //!   `q ΔTVD_e / 2` per element end (`q cos i` integrated exactly), in [`System::assemble`];
@@ -70,12 +71,17 @@ impl<const N: usize> Twin<N> {
         let Some(pl) = &self.model.placement else {
             return [0.0; 2];
         };
-        let mut tl = self.element_force(i) * self.model.elem[i].length * 0.5;
-        if i + 1 < N {
-            tl += self.element_force(i + 1) * self.model.elem[i + 1].length * 0.5;
-        }
-        let k = pl.curvature[i];
-        [self.sys.lat_gravity[i] + k[0] * tl, k[1] * tl]
+        let (up, down) = (pl.bend_above[i], pl.bend_below[i]);
+        let n_up = self.element_force(i);
+        let n_down = if i + 1 < N {
+            self.element_force(i + 1)
+        } else {
+            0.0
+        };
+        [
+            self.sys.lat_gravity[i] + n_up * up[0] + n_down * down[0],
+            n_up * up[1] + n_down * down[1],
+        ]
     }
 
     /// Refresh the effective lateral blocks with the geometric stiffness of this step and invert
@@ -241,7 +247,7 @@ impl<const N: usize> Twin<N> {
 }
 
 /// Scatter an 8×8 lateral element matrix of element `e` into the block chain.
-fn add_element_blocks<const N: usize>(b: &mut Blocks<N>, e: usize, k: &element::M8) {
+pub(super) fn add_element_blocks<const N: usize>(b: &mut Blocks<N>, e: usize, k: &element::M8) {
     let lower = k.fixed_view::<4, 4>(4, 4);
     b.d[e] += lower;
     if e > 0 {

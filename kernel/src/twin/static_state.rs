@@ -15,10 +15,13 @@
 //! is `f̂` turned back by `atan(μ_w s)` and `F_n = |f| / √(1 + μ_w² s²)` (s = sgn_ε of the
 //! sliding speed R_s Ω, or its smooth resolved form) — at radius `r = δ + (F_n/K_h)^{2/3}`
 //! (`δ + F_n/K_c` for the linear law). Turning, the wind-up takes the friction moments
-//! `T_f = −μ_w s F_n R_s` of those contacts too. Each node's balance is exact for the string
-//! as a chain of independent nodes; what the bending and geometric stiffness between nodes at
-//! different offsets add is left to the first steps (a small transient, measured in
-//! `tests/physics/curved_hole.rs`), not iterated here. Not done with a mud motor (its steady
+//! `T_f = −μ_w s F_n R_s` of those contacts too. That node-by-node balance is the start of a
+//! bounded Newton iteration of the whole string at rest (`relax_in_hole`: bending and tension
+//! between nodes at different offsets — the BHA's stiff collars between stabilizers and the
+//! restrained bit need it: without it the first step throws the near-bit nodes at 30 m/s);
+//! turning, each contact is then turned back by atan(μ_w s) node by node, so the torque's
+//! geometric stiffness and the position dependence of the friction are left to the first
+//! steps (the transient is measured in `tests/physics/curved_hole.rs`). Not done with a mud motor (its steady
 //! state re-solves the torsion without the wall's moments).
 
 use super::Twin;
@@ -26,7 +29,26 @@ use crate::loads::bit::Axial;
 use crate::loads::contact::ContactForce;
 use crate::solver::thomas;
 
+use super::assemble::add_element_blocks;
 use super::{LateralState, ScalarState};
+use crate::model::element;
+use crate::solver::{block_factor, block_solve};
+
+/// Wall penetration at normal force `f_n` (Hertz or linear law), m.
+fn penetration(wall: &crate::loads::contact::Wall, f_n: f64) -> f64 {
+    if wall.hertz {
+        libm::pow(f_n / wall.stiffness, 2.0 / 3.0)
+    } else {
+        f_n / wall.stiffness
+    }
+}
+
+/// Newton iterations of the static lateral equilibrium in a surveyed hole (bound).
+const STATIC_NEWTON: usize = 60;
+/// Largest lateral step of one of them, m.
+const STATIC_STEP_M: f64 = 0.01;
+/// Their convergence: the largest lateral step, m.
+const STATIC_TOLERANCE_M: f64 = 1e-10;
 
 impl<const N: usize> Twin<N> {
     /// Static axial solve `K u = gravity − F_bit e_bit` and the rock position that gives W0.
@@ -131,48 +153,53 @@ impl<const N: usize> Twin<N> {
 
     /// Lay the string on the wall of the surveyed hole at spin `omega` (module head): lateral
     /// positions and contact states per node, and turning, the wind-up with the wall's friction
-    /// moments. One pass over the nodes (bounded).
+    /// moments. Bounded: one pass, the static Newton's bound, one pass.
     fn place_in_hole(&mut self, omega: f64) {
         let nm = self.nm;
+        // Node by node, at rest: the wall's normal force balances the hole's load.
         for i in 0..N - 1 {
             let Some(wall) = self.model.wall[i] else {
                 continue;
             };
             let f = self.hole_loads(i);
             let f_mag = libm::sqrt(f[0] * f[0] + f[1] * f[1]);
-            if !(f_mag > 0.0) || !f_mag.is_finite() {
+            if !(f_mag > 0.0 && f_mag.is_finite()) {
                 continue;
             }
-            // The friction direction of the spin alone (no axial or whirl sliding).
-            let vc = wall.radius * omega;
-            let s = if wall.sliding {
-                vc / libm::sqrt(vc * vc + wall.reg_speed * wall.reg_speed)
-            } else if libm::fabs(vc) >= wall.reg_speed {
-                if vc > 0.0 { 1.0 } else { -1.0 }
-            } else {
-                vc / wall.reg_speed
+            let r = wall.clearance + penetration(&wall, f_mag);
+            self.la.x[i][0] = r * f[0] / f_mag;
+            self.la.x[i][1] = r * f[1] / f_mag;
+        }
+        // The whole string at rest (bending and tension between the nodes).
+        self.relax_in_hole();
+        // Turning: each contact turned back by atan(μ_w s) about the hole's axis, its normal
+        // force reduced by √(1 + μ_w² s²), so that normal force and friction balance the same load.
+        for i in 0..N - 1 {
+            let Some(wall) = self.model.wall[i] else {
+                continue;
             };
-            let m = wall.friction * s;
-            let root = libm::sqrt(1.0 + m * m);
-            let f_n = f_mag / root;
-            // n = f̂ turned by −atan(m): cos = 1/root, sin = m/root.
-            let (fy, fz) = (f[0] / f_mag, f[1] / f_mag);
-            let n = [(fy + m * fz) / root, (fz - m * fy) / root];
-            let pen = if wall.hertz {
-                libm::pow(f_n / wall.stiffness, 2.0 / 3.0)
-            } else {
-                f_n / wall.stiffness
-            };
-            let r = wall.clearance + pen;
-            self.la.x[i][0] = r * n[0];
-            self.la.x[i][1] = r * n[1];
-            self.work.contact[i] = wall.evaluate(
-                [self.la.x[i][0], self.la.x[i][1]],
-                [0.0, 0.0],
-                omega,
-                0.0,
-                nm.a1,
-            );
+            let c = self.work.contact[i];
+            if omega != 0.0 && c.normal > 0.0 {
+                let vc = wall.radius * omega;
+                let s = if wall.sliding {
+                    vc / libm::sqrt(vc * vc + wall.reg_speed * wall.reg_speed)
+                } else if libm::fabs(vc) >= wall.reg_speed {
+                    if vc > 0.0 { 1.0 } else { -1.0 }
+                } else {
+                    vc / wall.reg_speed
+                };
+                let m = wall.friction * s;
+                let root = libm::sqrt(1.0 + m * m);
+                let f_n = c.normal / root;
+                // n turned by −atan(m): cos = 1/root, sin = m/root.
+                let (ny, nz) = (c.n[0], c.n[1]);
+                let n = [(ny + m * nz) / root, (nz - m * ny) / root];
+                let r = wall.clearance + penetration(&wall, f_n);
+                self.la.x[i][0] = r * n[0];
+                self.la.x[i][1] = r * n[1];
+            }
+            let x = self.la.x[i];
+            self.work.contact[i] = wall.evaluate([x[0], x[1]], [0.0, 0.0], omega, 0.0, nm.a1);
         }
         self.work.la_x = self.la.x;
         if omega != 0.0 {
@@ -192,6 +219,122 @@ impl<const N: usize> Twin<N> {
             );
             self.work.to_x = self.to.x;
         }
+    }
+
+    /// Static lateral equilibrium of the string at rest on the wall from the node-by-node
+    /// placement (module head): bounded Newton on `K_s x = f_hole + f_wall(x)` with `K_s` the
+    /// bending and axial-force geometric stiffness of the static state (the dynamic step's K
+    /// at t = 0 but for the torque's geometric term) and the wall's normal force linearised
+    /// (`k_n n nᵀ + F_n/r (I − n nᵀ)`). Steps are limited to 1 cm per node. Leaves the contact states at the result; `sys.la_hat` and the
+    /// lateral factorisation are scratch here (the callers refresh them).
+    fn relax_in_hole(&mut self) {
+        let omega = 0.0;
+        let b = N - 1;
+        let a1 = self.nm.a1;
+        let hat = &mut self.sys.la_hat;
+        hat.d = self.sys.la_k.d;
+        hat.o = self.sys.la_k.o;
+        for e in 0..N {
+            let p = &self.model.elem[e];
+            let n_e = self.element_force(e);
+            let half = p.q * p.length / 2.0;
+            let kg = element::geometric_axial(n_e + half, n_e - half, p.length);
+            add_element_blocks(&mut self.sys.la_hat, e, &kg);
+        }
+        // Bit: lateral displacement restrained, as in the dynamic step.
+        for k in 0..2 {
+            for j in 0..4 {
+                self.sys.la_hat.d[b][(k, j)] = 0.0;
+                self.sys.la_hat.d[b][(j, k)] = 0.0;
+                self.sys.la_hat.o[b][(j, k)] = 0.0;
+            }
+            self.sys.la_hat.d[b][(k, k)] = 1.0;
+        }
+        let mut jac = [[0.0f64; 3]; N];
+        for _ in 0..STATIC_NEWTON {
+            for i in 0..N {
+                let mut r = -self.sys.la_hat.row_mul(&self.la.x, i);
+                jac[i] = [0.0; 3];
+                if i < b {
+                    let f = self.hole_loads(i);
+                    r[0] += f[0];
+                    r[1] += f[1];
+                    if let Some(wall) = self.model.wall[i] {
+                        let x = self.la.x[i];
+                        let c = wall.evaluate([x[0], x[1]], [0.0, 0.0], omega, 0.0, a1);
+                        r[0] += c.force[0];
+                        r[1] += c.force[1];
+                        if c.normal > 0.0 {
+                            let rad = wall.clearance + c.penetration;
+                            let g = c.normal / rad;
+                            let (ny, nz) = (c.n[0], c.n[1]);
+                            jac[i] = [
+                                c.tangent * ny * ny + g * (1.0 - ny * ny),
+                                (c.tangent - g) * ny * nz,
+                                c.tangent * nz * nz + g * (1.0 - nz * nz),
+                            ];
+                        }
+                        self.work.contact[i] = c;
+                    }
+                } else {
+                    r[0] = 0.0;
+                    r[1] = 0.0;
+                }
+                self.work.la_r[i] = r;
+            }
+            for i in 0..N {
+                let d = &mut self.sys.la_hat.d[i];
+                d[(0, 0)] += jac[i][0];
+                d[(0, 1)] += jac[i][1];
+                d[(1, 0)] += jac[i][1];
+                d[(1, 1)] += jac[i][2];
+            }
+            block_factor(
+                &self.sys.la_hat.d,
+                &self.sys.la_hat.o,
+                &mut self.work.la_sinv,
+                &mut self.work.la_w,
+            );
+            block_solve(
+                &self.sys.la_hat.o,
+                &self.work.la_sinv,
+                &self.work.la_w,
+                &self.work.la_r,
+                &mut self.work.la_tmp,
+            );
+            for i in 0..N {
+                let d = &mut self.sys.la_hat.d[i];
+                d[(0, 0)] -= jac[i][0];
+                d[(0, 1)] -= jac[i][1];
+                d[(1, 0)] -= jac[i][1];
+                d[(1, 1)] -= jac[i][2];
+            }
+            let mut big = 0.0f64;
+            for dx in self.work.la_tmp.iter() {
+                big = big.max(libm::fabs(dx[0])).max(libm::fabs(dx[1]));
+            }
+            if !big.is_finite() {
+                break;
+            }
+            let scale = if big > STATIC_STEP_M {
+                STATIC_STEP_M / big
+            } else {
+                1.0
+            };
+            for i in 0..N {
+                self.la.x[i] += self.work.la_tmp[i] * scale;
+            }
+            if big < STATIC_TOLERANCE_M {
+                break;
+            }
+        }
+        for i in 0..b {
+            if let Some(wall) = self.model.wall[i] {
+                let x = self.la.x[i];
+                self.work.contact[i] = wall.evaluate([x[0], x[1]], [0.0, 0.0], omega, 0.0, a1);
+            }
+        }
+        self.work.factored_step = u64::MAX;
     }
 
     /// The slipping bit's torque at bit force `w0` and speed `omega` of the configured law.

@@ -2,8 +2,8 @@
 //! each with its inner diameter and string–wall friction factor (the `[[well.hole]]` list of
 //! `drilltwin_shared::config`, whose module docs give the rules).
 //!
-//! MODEL.md §6 (the Hertz–Coulomb wall contact) takes its wall radius and μ_w from here once the
-//! dynamic twin follows the hole by depth (issue 13, item 2). A depth on a shoe belongs to the
+//! MODEL.md §6 (the Hertz–Coulomb wall contact) takes its wall radius and μ_w from here when
+//! the configuration lists hole sections (`crate::model::Model::new`, issue 13 item 2). A depth on a shoe belongs to the
 //! section above it; below the last listed section, and everywhere when none is listed, the
 //! hole is open hole of `well.hole_diameter_mm` (default: the bit diameter) with
 //! `contact.friction` — today's single hole. SI throughout: diameters in m.

@@ -10,7 +10,8 @@
 //! O(N + stations + sections), without allocation, so it can be redone whenever the string
 //! moves. No survey = vertical; no hole list = one open hole of today's diameter and friction.
 //!
-//! The dynamic twin does not use it yet (issue 13, item 2); `drilltwin tnd` (host) does.
+//! The dynamic twin places its nodes on it (`crate::model::placement`, issue 13 item 2);
+//! `drilltwin tnd` (host) integrates the soft-string model over it.
 
 pub mod hole;
 pub mod survey;

@@ -90,6 +90,10 @@ fn m5(a: f64, b: &M4) -> M5 {
     m
 }
 
+/// Relative rounding of the iterate (64 ulp): increments below it times the state's magnitude
+/// are not resolved (surveyed holes only, `solve_direct`).
+const ROUNDING: f64 = 64.0 * f64::EPSILON;
+
 /// `Work::contact_change`: the node's wall friction was saturated on opposite
 /// sides at the last two iterates (it crossed its whole band).
 const FRICTION_FLIP: u8 = 1 << 0;
@@ -196,6 +200,18 @@ impl<const N: usize> Twin<N> {
                 break;
             }
             let (s_tr, s_rot) = self.increment_scales();
+            if self.model.placement.is_some() {
+                // In a surveyed hole the string rests on the wall, where a standing string's
+                // step increment is zero: a change at the rounding of the state itself is no
+                // change (else every step at rest reads as unconverged).
+                let (x_tr, x_rot) = self.state_scales();
+                if delta[0] <= ROUNDING * x_tr {
+                    delta[0] = 0.0;
+                }
+                if delta[1] <= ROUNDING * x_rot {
+                    delta[1] = 0.0;
+                }
+            }
             eps = (delta[0] / s_tr).max(delta[1] / s_rot);
             if !eps.is_finite() || eps <= self.tolerance {
                 break;

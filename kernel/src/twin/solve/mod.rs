@@ -202,6 +202,19 @@ impl<const N: usize> Twin<N> {
                 .velocity(u, self.ax.x[i], self.ax.v[i], self.ax.a[i])
     }
 
+    /// Magnitudes max|x| of the current iterate for translations and rotations.
+    pub(super) fn state_scales(&self) -> (f64, f64) {
+        let (mut tr, mut rot) = (0.0f64, 0.0f64);
+        for i in 0..N {
+            tr = tr.max(libm::fabs(self.work.ax_x[i]));
+            rot = rot.max(libm::fabs(self.work.to_x[i]));
+            let x = self.work.la_x[i];
+            tr = tr.max(libm::fabs(x[0])).max(libm::fabs(x[1]));
+            rot = rot.max(libm::fabs(x[2])).max(libm::fabs(x[3]));
+        }
+        (tr, rot)
+    }
+
     /// Increment scales max|x − x_t| for translations and rotations at the current iterate.
     pub(super) fn increment_scales(&self) -> (f64, f64) {
         let (mut tr, mut rot) = (0.0f64, 0.0f64);
