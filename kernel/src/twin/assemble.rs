@@ -12,6 +12,17 @@
 //!   C(a1 u + a4 u̇ + a5 ü)` (§7, eq. 13) for all three groups, with the fluid drag on the rigid
 //!   rotation, eccentric-mass loads (§1.4) and tool pulses (§5, eq. 4), and the predictor as the
 //!   first iterate.
+//! * `hole_loads` (a surveyed well, `crate::model::placement`): the lateral loads of the
+//!   curved, inclined hole on each node's tributary length ℓ_i (soft string: Johancsik et al.,
+//!   SPE 11380, 1984; Aadnøy et al., JCPT 49(10), 2010) — the lateral weight `−q sin i · ℓ_i`
+//!   toward the low side (constant, `System::lat_gravity`) and the effective tension ×
+//!   curvature `N↑ b↑ + N↓ b↓` toward the inside of the bend (`b` the bend of the centre line
+//!   over each half element, `∫κ ds`: `crate::model::placement`), with the element forces N of
+//!   the state at the start of the step (explicit in the axial state: the tension follows the
+//!   dynamic axial state, a trip's drag included). The axial weight on a surveyed path is
+//!   `q ΔTVD_e / 2` per element end (`q cos i` integrated exactly), in [`System::assemble`];
+//!   the buoyancy stays the factor method of §1.3. Not modelled: the bending pre-load EI·κ of
+//!   pipe bent to the hole (stiff string).
 
 use drilltwin_shared::config::{GeometricUpdate, Solver};
 use drilltwin_shared::wire::Health;
@@ -51,6 +62,26 @@ impl<const N: usize> Twin<N> {
         let up = if e > 0 { self.to.x[e - 1] } else { 0.0 };
         let p = &self.model.elem[e];
         p.gj * (self.to.x[e] - up) / p.length
+    }
+
+    /// The curved, inclined hole's lateral load on node `i` (module head), (high side, right),
+    /// N: lateral weight and effective tension × curvature from the current axial state. Zero
+    /// without a survey.
+    pub(super) fn hole_loads(&self, i: usize) -> [f64; 2] {
+        let Some(pl) = &self.model.placement else {
+            return [0.0; 2];
+        };
+        let (up, down) = (pl.bend_above[i], pl.bend_below[i]);
+        let n_up = self.element_force(i);
+        let n_down = if i + 1 < N {
+            self.element_force(i + 1)
+        } else {
+            0.0
+        };
+        [
+            self.sys.lat_gravity[i] + n_up * up[0] + n_down * down[0],
+            n_up * up[1] + n_down * down[1],
+        ]
     }
 
     /// Refresh the effective lateral blocks with the geometric stiffness of this step and invert
@@ -175,6 +206,14 @@ impl<const N: usize> Twin<N> {
                     self.work.la_r[i][1] += me * (w * w * s - acc * c);
                 }
             }
+            // The curved, inclined hole.
+            if self.model.placement.is_some() {
+                for i in 0..N - 1 {
+                    let f = self.hole_loads(i);
+                    self.work.la_r[i][0] += f[0];
+                    self.work.la_r[i][1] += f[1];
+                }
+            }
             // Bit lateral restraint.
             self.work.la_r[N - 1][0] = 0.0;
             self.work.la_r[N - 1][1] = 0.0;
@@ -208,7 +247,7 @@ impl<const N: usize> Twin<N> {
 }
 
 /// Scatter an 8×8 lateral element matrix of element `e` into the block chain.
-fn add_element_blocks<const N: usize>(b: &mut Blocks<N>, e: usize, k: &element::M8) {
+pub(super) fn add_element_blocks<const N: usize>(b: &mut Blocks<N>, e: usize, k: &element::M8) {
     let lower = k.fixed_view::<4, 4>(4, 4);
     b.d[e] += lower;
     if e > 0 {
@@ -243,6 +282,7 @@ impl<const N: usize> System<N> {
             la_hat: Blocks::zeros(),
             la_dinv: [M4::zeros(); N],
             gravity: [0.0; N],
+            lat_gravity: [0.0; N],
             top_gravity: 0.0,
             top_tors_drag: 0.0,
             ecc: [0.0; N],
@@ -274,19 +314,31 @@ impl<const N: usize> System<N> {
                 &element::lateral_mass(p.m_lat, l, model.consistent),
             );
             let half = |x: f64| x * l / 2.0;
-            s.gravity[e] += half(p.q);
+            // Axial weight: q L/2 per element end in the vertical hole, q ΔTVD/2 on a path.
+            let g_half = match &model.placement {
+                Some(pl) => p.q * pl.delta_tvd(e) / 2.0,
+                None => half(p.q),
+            };
+            // Lateral weight toward the low side, −q sin i at the node, per element end.
+            if let Some(pl) = &model.placement {
+                s.lat_gravity[e] -= half(p.q) * pl.sin_inc[e];
+                if e > 0 {
+                    s.lat_gravity[e - 1] -= half(p.q) * pl.sin_inc[e - 1];
+                }
+            }
+            s.gravity[e] += g_half;
             s.ax_c[e] += half(p.c_axial);
             s.to_c[e] += half(p.c_tors);
             s.la_c[e] += half(p.c_lat);
             s.ecc[e] += half(p.rho_a) * p.eccentricity;
             if e > 0 {
-                s.gravity[e - 1] += half(p.q);
+                s.gravity[e - 1] += g_half;
                 s.ax_c[e - 1] += half(p.c_axial);
                 s.to_c[e - 1] += half(p.c_tors);
                 s.la_c[e - 1] += half(p.c_lat);
                 s.ecc[e - 1] += half(p.rho_a) * p.eccentricity;
             } else {
-                s.top_gravity = half(p.q);
+                s.top_gravity = g_half;
                 s.top_tors_drag = half(p.c_tors);
             }
         }

@@ -257,7 +257,8 @@ impl<const N: usize> Twin<N> {
     /// lateral blocks.
     fn settle(&mut self) {
         self.assemble_motor();
-        self.lateral_live = self.sys.any_ecc;
+        // A surveyed well loads the lateral DOFs from the start (weight, tension × curvature).
+        self.lateral_live = self.sys.any_ecc || self.model.placement.is_some();
         self.buoyed_weight = self.sys.top_gravity + self.sys.gravity.iter().sum::<f64>();
         self.calibrate_bit();
         self.rock_u = self.rock_position(self.model.wob);

@@ -192,6 +192,29 @@ impl<const N: usize> Twin<N> {
                 .velocity(phi, self.to.x[i], self.to.v[i], self.to.a[i])
     }
 
+    /// Absolute axial speed of node i for a trial displacement: the stored (relative to the
+    /// top) speed plus the top's feed speed (the stretch formulation; the wall friction acts on
+    /// the absolute sliding).
+    pub(super) fn axial_speed(&self, i: usize, u: f64) -> f64 {
+        self.loads.top_v
+            + self
+                .nm
+                .velocity(u, self.ax.x[i], self.ax.v[i], self.ax.a[i])
+    }
+
+    /// Magnitudes max|x| of the current iterate for translations and rotations.
+    pub(super) fn state_scales(&self) -> (f64, f64) {
+        let (mut tr, mut rot) = (0.0f64, 0.0f64);
+        for i in 0..N {
+            tr = tr.max(libm::fabs(self.work.ax_x[i]));
+            rot = rot.max(libm::fabs(self.work.to_x[i]));
+            let x = self.work.la_x[i];
+            tr = tr.max(libm::fabs(x[0])).max(libm::fabs(x[1]));
+            rot = rot.max(libm::fabs(x[2])).max(libm::fabs(x[3]));
+        }
+        (tr, rot)
+    }
+
     /// Increment scales max|x − x_t| for translations and rotations at the current iterate.
     pub(super) fn increment_scales(&self) -> (f64, f64) {
         let (mut tr, mut rot) = (0.0f64, 0.0f64);
