@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use drilltwin::kernel::{Config, SurfaceInput, Twin};
 use drilltwin::shared::config::{Solver, TopDriveMode};
+use drilltwin::shared::wire::Channels;
 
 struct Counting;
 
@@ -44,7 +45,8 @@ fn ten_thousand_steps_allocate_nothing() {
         .spawn(|| {
             // Both solvers with the paper's bit law, and both with the depth-of-cut law (its
             // bottom-hole profile is a fixed-size array inside the twin); the top drive as a
-            // machine (issue 15 item 2).
+            // machine (issue 15 item 2); the estimator with its bit-law identification fed a
+            // measured torque and hook load throughout (issue 15 item 4).
             for (solver, depth_of_cut, mode) in [
                 (Solver::Direct, false, TopDriveMode::Kinematic),
                 (Solver::NodeIteration, false, TopDriveMode::Kinematic),
@@ -68,7 +70,13 @@ fn ten_thousand_steps_allocate_nothing() {
                 let before = ALLOCS.load(Ordering::Relaxed);
                 COUNTING.with(|c| c.set(true));
                 for k in 1..=10_000u64 {
-                    let e = twin.step(&SurfaceInput::new(k as f64 * 1e-4, omega, 140e3, true));
+                    // measured torque (swinging: the break-away identification runs too) and
+                    // hook load: the estimator and its identification on every step
+                    let mut u = SurfaceInput::new(k as f64 * 1e-4, omega, 140e3, true);
+                    u.surface_torque_nm = 9e3 + 3e3 * (k as f64 * 1e-3).sin();
+                    u.hook_load_n = 1.3e6;
+                    u.valid = Channels(Channels::MEASURED);
+                    let e = twin.step(&u);
                     acc += e.bit_speed_rad_s + e.max_contact_force_n;
                 }
                 COUNTING.with(|c| c.set(false));

@@ -18,7 +18,7 @@ fn read_rows(path: &Path) -> Vec<Row> {
 
 /// The display columns of `timeseries.csv`: the same names, in the same order, as `drilltwin
 /// export --csv` and `drilltwin host --out` (one table, `drilltwin::host::output::Row`).
-const COLUMNS: &str = "t_s,input_t_s,surface_rpm,hwdp_top_rpm,bha_top_rpm,bit_rpm,bit_angular_accel_rad_s2,bit_twist_rad,bit_torque_knm,bit_force_kn,bit_axial_velocity_m_s,surface_torque_knm,hookload_kn,max_contact_force_kn,max_contact_depth_m,severity_ratio,residual_ratio,health_bits,sweeps_count,stuck_flag,torque_innovation_knm,torque_innovation_rms_knm,hookload_innovation_kn,speed_correction_rpm,friction_scale_ratio,wob_offset_kn,estimator_bits,operating_state_code,pumps_code,top_drive_rpm,top_drive_torque_knm,motor_rpm,motor_torque_knm,motor_differential_pressure_bar";
+const COLUMNS: &str = "t_s,input_t_s,surface_rpm,hwdp_top_rpm,bha_top_rpm,bit_rpm,bit_angular_accel_rad_s2,bit_twist_rad,bit_torque_knm,bit_force_kn,bit_axial_velocity_m_s,surface_torque_knm,hookload_kn,max_contact_force_kn,max_contact_depth_m,severity_ratio,residual_ratio,health_bits,sweeps_count,stuck_flag,torque_innovation_knm,torque_innovation_rms_knm,hookload_innovation_kn,speed_correction_rpm,friction_scale_ratio,wob_offset_kn,estimator_bits,operating_state_code,pumps_code,top_drive_rpm,top_drive_torque_knm,motor_rpm,motor_torque_knm,motor_differential_pressure_bar,bit_coulomb_friction_ratio,bit_static_friction_ratio,bit_torque_energy_mpa,bit_contact_friction_ratio,wall_friction_ratio,breakout_innovation_knm";
 
 /// Amplitude of the spectrum of `x` at `f_hz` relative to the median amplitude in [lo, hi] Hz.
 fn line_strength(x: &[f64], fs: f64, f_hz: f64, lo: f64, hi: f64) -> f64 {

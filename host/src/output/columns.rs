@@ -11,7 +11,7 @@
 //! at the end; a name is never reused for other data.
 
 use drilltwin_shared::Estimate;
-use drilltwin_shared::units::{BAR, n_to_kn, nm_to_knm, rad_s_to_rpm};
+use drilltwin_shared::units::{BAR, MPA, n_to_kn, nm_to_knm, rad_s_to_rpm};
 use drilltwin_shared::wire::ESTIMATE_FIELDS;
 use serde::{Deserialize, Serialize};
 
@@ -70,6 +70,7 @@ pub fn precision(column: &str) -> Precision {
         ("_rpm", Decimals(2)),
         ("_knm", Decimals(3)),
         ("_kn", Decimals(3)),
+        ("_mpa", Decimals(3)),
         ("_rad", Decimals(5)),
         ("_ratio", Decimals(5)),
         ("_s", Decimals(6)),
@@ -194,6 +195,20 @@ columns! {
     /// Mud motor: differential pressure, bar.
     motor_differential_pressure_bar: f64 = motor_differential_pressure_pa,
         |e| e.motor_differential_pressure_pa / BAR;
+    /// Paper law: the Coulomb friction μ_c in use, identified online (0 with the depth-of-cut
+    /// law; docs/estimation.md "Identification").
+    bit_coulomb_friction_ratio: f64 = bit_coulomb_friction, |e| e.bit_coulomb_friction;
+    /// Paper law: the static friction μ_s in use, identified from break-away peaks.
+    bit_static_friction_ratio: f64 = bit_static_friction, |e| e.bit_static_friction;
+    /// Depth-of-cut law: the specific energy of the cutting torque ε_T in use, MPa (0 with the
+    /// paper law).
+    bit_torque_energy_mpa: f64 = bit_torque_energy_pa, |e| e.bit_torque_energy_pa / MPA;
+    /// Depth-of-cut law: the wear-flat friction μγ in use.
+    bit_contact_friction_ratio: f64 = bit_contact_friction, |e| e.bit_contact_friction;
+    /// The wellbore contact friction μ_w in use.
+    wall_friction_ratio: f64 = wall_friction, |e| e.wall_friction;
+    /// Break-away peak innovation driving the μ_s identification, kN·m (0 when not observable).
+    breakout_innovation_knm: f64 = breakout_innovation_nm, |e| nm_to_knm(e.breakout_innovation_nm);
 }
 
 #[cfg(test)]

@@ -64,10 +64,12 @@ pub const MAGIC: [u8; 8] = *b"DTWINREC";
 /// comparison; 6 = input records of `SurfaceSample` v2 (block position, hole depth, speed
 /// set-point, standpipe pressure) and a config with the WOB feed (`operation.wob_feed_*`); 7 =
 /// estimate records with the operating state and pumps codes, the top-drive and the motor fields
-/// (`Estimate` v3) and a config with `[rig]`, `tool.min_flow_l_min`, `[top_drive]` and `[motor]`.
-pub const FORMAT_VERSION: u16 = 7;
+/// (`Estimate` v3) and a config with `[rig]`, `tool.min_flow_l_min`, `[top_drive]` and `[motor]`;
+/// 8 = estimate records with the identified bit-law parameters, μ_w and the break-away
+/// innovation (`Estimate` v4) and a config with the identification keys of `[estimator]`.
+pub const FORMAT_VERSION: u16 = 8;
 /// The oldest format whose header layout this build still parses: 1 (no runner options).
-/// Versions 1 to 6 parse but are refused ([`RecordError::UnsupportedVersion`]): their records
+/// Versions 1 to 7 parse but are refused ([`RecordError::UnsupportedVersion`]): their records
 /// and config blobs are postcard of the older `Estimate` / `Config` layouts, which this build
 /// cannot decode. Re-run them with the build that wrote them (`Header::tool_version`).
 pub const FORMAT_VERSION_V1: u16 = 1;

@@ -487,6 +487,10 @@ fn dump(
         "speed_correction_rpm",
         "friction_scale_ratio",
         "wob_offset_kn",
+        "bit_param1",
+        "bit_param2",
+        "breakout_innovation_knm",
+        "estimator_bits",
     ])?;
     for ((t, e), l) in truth.iter().zip(est).zip(ol) {
         w.write_record(
@@ -509,6 +513,11 @@ fn dump(
                 rad_s_to_rpm(e.speed_correction_rad_s),
                 e.friction_scale,
                 n_to_kn(e.wob_offset_n),
+                // the identified bit parameters: paper μ_c, μ_s; depth of cut ε_T (MPa), μγ
+                e.bit_coulomb_friction + e.bit_torque_energy_pa * 1e-6,
+                e.bit_static_friction + e.bit_contact_friction,
+                nm_to_knm(e.breakout_innovation_nm),
+                f64::from(e.estimator),
             ]
             .map(|x| format!("{x:.6}")),
         )?;

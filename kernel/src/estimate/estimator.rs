@@ -1,5 +1,6 @@
 //! The online estimator: an impedance-matched output-injection observer on the torsional state
-//! and slow, bounded adaptation of the bit–rock friction scale and of a WOB offset
+//! and slow, bounded adaptation of the bit law's parameters (or one friction scale), the wall
+//! friction scale and a WOB offset
 //! (docs/estimation.md; MODEL.md §3.1 for the top boundary and its reaction, §4 for the bit law).
 //!
 //! ## Why the top
@@ -53,6 +54,19 @@
 //!   mean torque converges with time constant ≈ τ_μ either way. Without contact `r = 0` and this
 //!   is exactly the bit-only law `s ← Π(s + Δt/τ_μ · ē / T_ref)`, which absorbs every other
 //!   source of mean torque error (μ, γ, fluid drag) at the bit, which is what the twin needs.
+//! * identification of the bit law (issue 15 item 4, `identify_bit_law`, on by default;
+//!   docs/estimation.md "Identification of the bit law"): instead of one scale, the law's
+//!   parameters p (paper: μ_c, μ_s; depth of cut: ε_T, μγ) within physical bounds, from the
+//!   sensitivities g_i = ∂T̄/∂p_i the twin gives ([`BitSense`]): on the mean, one step along a
+//!   direction v (depth of cut: v = p; paper: v = (B/(W·R))·(1, 1), keeping μ_s − μ_c) with
+//!   `B = Σ g_i v_i`, `a = (Δt/τ_μ)·ē/(B² + (s_w T̄_w)²)`, `p ← Π(p + a·B·v)`,
+//!   `s_w ← Π(s_w (1 + a·s_w T̄_w))` (bit against wall minimum-norm in relative terms; a parameter
+//!   at the bound it is pushed to drops out of v); on the break-away peaks (paper law, while the
+//!   measured torque swings more than `breakout_swing_knm` above its mean),
+//!   `μ_s ← Π(μ_s + (Δt/τ_μ)·((P_meas − P_twin) − ē)/(W·R))`, P the decaying peaks (τ_w) of the
+//!   0.1 s-filtered measured and twin torque; μ_s ≥ μ_c. Out of reach with a mean reason the
+//!   parameters relax to the configured values; out of reach only because the injection
+//!   saturates they are held.
 //! * WOB offset: averaged over time the axial balance of the string is `H + W_bit = G_b + F̄`
 //!   (buoyed weight G_b, mean F̄ of the tool's axial pulses; no axial drag without axial
 //!   motion), and since the rock spring is far stiffer than the string (k_r = 5·10⁸ N/m against
@@ -78,7 +92,7 @@
 //! Work per step is a fixed handful of flops; no state beyond a few scalars.
 
 use drilltwin_shared::config::EstimatorConfig;
-use drilltwin_shared::units::{kn_to_n, knm_to_nm, rpm_to_rad_s};
+use drilltwin_shared::units::{MPA, kn_to_n, knm_to_nm, rpm_to_rad_s};
 use drilltwin_shared::wire::{Estimate, EstimatorFlags, Health};
 
 use super::reach::{OPEN_LOOP_WEIGHT, Reach, ReachParams};
@@ -126,9 +140,90 @@ pub struct Params {
     pub gate_hook: f64,
     /// The out-of-reach supervisor's parameters.
     pub reach: ReachParams,
+    /// The identified bit-law parameters: which, their configured values and bounds.
+    pub bit: BitParams,
+    /// α([`PEAK_PREFILTER_S`]) of the peak detectors' noise low-pass.
+    pub a_peak: f64,
     /// Δt, s.
     pub dt: f64,
 }
+
+/// Which law's parameters the estimator identifies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IdentLaw {
+    /// The paper's law: p = (μ_c, μ_s).
+    Paper,
+    /// The depth-of-cut law: p = (ε_T in Pa, μγ).
+    DepthOfCut,
+}
+
+/// The bit-law parameters the estimator identifies (module head, "Identification").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BitParams {
+    /// The law.
+    pub law: IdentLaw,
+    /// Identified separately (`estimator.identify_bit_law`), else one shared scale within
+    /// the friction-scale bounds.
+    pub separate: bool,
+    /// The configured values p₀ (paper: μ_c, μ_s; depth of cut: ε_T Pa, μγ).
+    pub nominal: [f64; 2],
+    /// Lower bounds (the configured ones, widened to hold p₀).
+    pub min: [f64; 2],
+    /// Upper bounds (the configured ones, widened to hold p₀).
+    pub max: [f64; 2],
+    /// Measured torque swing above its mean from which break-away peaks count as observed, N·m.
+    pub swing_nm: f64,
+}
+
+impl BitParams {
+    /// From the (validated) configuration and the law's configured values `nominal`.
+    pub fn new(cfg: &EstimatorConfig, law: IdentLaw, nominal: [f64; 2]) -> Self {
+        let (lo, hi) = match law {
+            IdentLaw::Paper => (
+                [cfg.coulomb_friction_min, cfg.static_friction_min],
+                [cfg.coulomb_friction_max, cfg.static_friction_max],
+            ),
+            IdentLaw::DepthOfCut => (
+                [cfg.torque_energy_min_mpa * MPA, cfg.contact_friction_min],
+                [cfg.torque_energy_max_mpa * MPA, cfg.contact_friction_max],
+            ),
+        };
+        Self {
+            law,
+            separate: cfg.identify_bit_law,
+            nominal,
+            min: [lo[0].min(nominal[0]), lo[1].min(nominal[1])],
+            max: [hi[0].max(nominal[0]), hi[1].max(nominal[1])],
+            swing_nm: knm_to_nm(cfg.breakout_swing_knm),
+        }
+    }
+
+    /// Is p₂ the break-out parameter, identified from the peaks (paper law, separately)?
+    fn peak_identified(&self) -> bool {
+        self.separate && self.law == IdentLaw::Paper
+    }
+
+    /// Is p_i adapted on the mean torque? Both, of either law (the peaks move μ_s on top).
+    fn on_mean(&self, i: usize) -> bool {
+        i < 2
+    }
+}
+
+/// The bit law's torque sensitivities at the operating point, from the twin each step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BitSense {
+    /// ∂T̄/∂p_i of the mean (slip) torque at the WOB set-point W and the surface speed Ω, N·m
+    /// per unit of p_i. Paper: (W·R·(1 − e^(−γΩ)), W·R·e^(−γΩ)); depth of cut:
+    /// (½·n·a²·d_n, ½·a·W_f) with d_n, W_f the law's static split of W.
+    pub mean: [f64; 2],
+    /// ∂T_s/∂μ_s = W·R, the break-out torque's sensitivity to p₂ (paper law); 0 with the
+    /// depth-of-cut law (its break-out torque is its slip torque T_c + T_f).
+    pub breakout: f64,
+}
+
+/// Time constant of the noise low-pass ahead of the break-away peak detectors, s: 1 % torque
+/// noise at 100 Hz (≈ 100 N·m) comes down to ≈ 20 N·m, while a break-out (≈ 1 s rise) passes.
+pub const PEAK_PREFILTER_S: f64 = 0.1;
 
 /// `1 − exp(−dt/τ)`, in (0, 1] for τ > 0.
 fn alpha(dt: f64, tau: f64) -> f64 {
@@ -144,8 +239,9 @@ fn ratio(dt: f64, tau: f64) -> f64 {
 }
 
 impl Params {
-    /// From the (validated) configuration, the top section's GJ (N·m²) and ρJ (kg·m), and Δt.
-    pub fn new(cfg: &EstimatorConfig, gj: f64, rho_j: f64, dt: f64) -> Self {
+    /// From the (validated) configuration, the identified bit parameters, the top section's GJ
+    /// (N·m²) and ρJ (kg·m), and Δt.
+    pub fn new(cfg: &EstimatorConfig, bit: BitParams, gj: f64, rho_j: f64, dt: f64) -> Self {
         Self {
             enabled: cfg.enabled,
             impedance: cfg.impedance_scale * libm::sqrt(gj * rho_j),
@@ -178,6 +274,8 @@ impl Params {
                 // `as` saturates (and maps NaN to 0): bounded for any configuration.
                 dwell_steps: libm::ceil(ratio(cfg.innovation_window_s, dt)) as u32,
             },
+            bit,
+            a_peak: alpha(dt, PEAK_PREFILTER_S),
             dt,
         }
     }
@@ -206,6 +304,23 @@ pub struct Estimator {
     /// applied (saturation, back-off), which ψ_hp must not count.
     psi_x: f64,
     reach: Reach,
+    /// The identified bit parameters p (paper: μ_c, μ_s; depth of cut: ε_T, μγ).
+    bit: [f64; 2],
+    /// The bit torque at the operating point over the configured law's.
+    torque_ratio: f64,
+    /// Noise-filtered measured and twin surface torque (peak detectors' input), N·m.
+    lp_meas: f64,
+    lp_twin: f64,
+    /// Decaying peak of each (τ_w), N·m.
+    peak_meas: f64,
+    peak_twin: f64,
+    /// Mean measured torque over τ_w, N·m.
+    mean_meas: f64,
+    /// Break-away peak innovation used this step, N·m.
+    e_break: f64,
+    /// Used torque samples seen by the peak detectors (saturating): they start at the first
+    /// sample and count as filled after τ_w.
+    peak_samples: u32,
     flags: u8,
 }
 
@@ -229,6 +344,15 @@ impl Estimator {
             wob_offset: 0.0,
             psi_x: 0.0,
             reach: Reach::new(),
+            bit: p.bit.nominal,
+            torque_ratio: 1.0,
+            lp_meas: 0.0,
+            lp_twin: 0.0,
+            peak_meas: 0.0,
+            peak_twin: 0.0,
+            mean_meas: 0.0,
+            e_break: 0.0,
+            peak_samples: 0,
             flags: if p.enabled {
                 EstimatorFlags::ENABLED
                     | EstimatorFlags::TORQUE_UNUSED
@@ -254,9 +378,20 @@ impl Estimator {
         self.delta
     }
 
-    /// Friction scale s.
+    /// The bit torque at the operating point over the configured law's (with
+    /// `identify_bit_law = false` the one adapted scale s).
     pub fn friction_scale(&self) -> f64 {
-        self.scale
+        self.torque_ratio
+    }
+
+    /// The bit-law parameters in use (paper: μ_c, μ_s; depth of cut: ε_T in Pa, μγ).
+    pub fn bit_params(&self) -> [f64; 2] {
+        self.bit
+    }
+
+    /// Break-away peak innovation used this step, N·m (0 while μ_s is not observable).
+    pub fn breakout_innovation(&self) -> f64 {
+        self.e_break
     }
 
     /// Wall-friction scale s_w (on the wellbore contact friction μ_w).
@@ -286,10 +421,10 @@ impl Estimator {
 
     /// One update (the module head's equations). `torque` / `hook` are the measured values if
     /// their channel is valid this step; `twin_torque` / `twin_hook` the twin's after the
-    /// previous step; `buoyed_weight` the twin's G_b; `torque_ref` the configured law's slip
-    /// torque at the operating point; `wob_setpoint` the WOB set-point W_set; `wall_torque` the
-    /// twin's wellbore friction torque after the previous step (resisting rotation positive, N·m;
-    /// 0 without contact).
+    /// previous step; `buoyed_weight` the twin's G_b; `sense` the configured bit law's torque
+    /// sensitivities at the operating point; `wob_setpoint` the WOB set-point W_set;
+    /// `wall_torque` the twin's wellbore friction torque after the previous step (resisting
+    /// rotation positive, N·m; 0 without contact).
     #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
@@ -298,7 +433,7 @@ impl Estimator {
         twin_torque: f64,
         twin_hook: f64,
         buoyed_weight: f64,
-        torque_ref: f64,
+        sense: BitSense,
         wob_setpoint: f64,
         wall_torque: f64,
     ) {
@@ -313,6 +448,9 @@ impl Estimator {
         let e = torque
             .map(|t| t - twin_torque)
             .filter(|e| e.is_finite() && libm::fabs(*e) <= p.gate_torque);
+        let g = sense.mean.map(|x| if x.is_finite() { x.max(0.0) } else { 0.0 });
+        let nominal_torque = p.bit.nominal[0] * g[0] + p.bit.nominal[1] * g[1];
+        self.e_break = 0.0;
         let target = match e {
             Some(e) => {
                 self.e = e;
@@ -325,8 +463,8 @@ impl Estimator {
                 if sat != raw {
                     flags |= EstimatorFlags::SATURATED;
                 }
-                let t_ref = if torque_ref.is_finite() {
-                    torque_ref.max(TORQUE_REF_FLOOR_NM)
+                let t_ref = if nominal_torque.is_finite() {
+                    nominal_torque.max(TORQUE_REF_FLOOR_NM)
                 } else {
                     TORQUE_REF_FLOOR_NM
                 };
@@ -335,17 +473,29 @@ impl Estimator {
                 let g_w = self.wall_mean.max(0.0) / self.wall_scale;
                 let r = g_w / t_ref;
                 let (r, g_w) = if r.is_finite() { (r, g_w) } else { (0.0, 0.0) };
-                // Out of reach: what the bounded scales can still add or remove (reach.rs);
-                // nothing with the adaptation off.
-                let (up, down) = if p.k_mu > 0.0 {
+                // Out of reach: what the bounded parameters can still add or remove on the
+                // mean torque (reach.rs); nothing with the adaptation off.
+                let (up, down) = if p.k_mu <= 0.0 {
+                    (0.0, 0.0)
+                } else if p.bit.separate {
+                    let (mut up, mut down) = (
+                        (p.wall_scale_max - self.wall_scale) * g_w,
+                        (self.wall_scale - p.wall_scale_min) * g_w,
+                    );
+                    for i in 0..2 {
+                        if p.bit.on_mean(i) {
+                            up += (p.bit.max[i] - self.bit[i]) * g[i];
+                            down += (self.bit[i] - p.bit.min[i]) * g[i];
+                        }
+                    }
+                    (up, down)
+                } else {
                     (
                         (p.scale_max - self.scale) * t_ref
                             + (p.wall_scale_max - self.wall_scale) * g_w,
                         (self.scale - p.scale_min) * t_ref
                             + (self.wall_scale - p.wall_scale_min) * g_w,
                     )
-                } else {
-                    (0.0, 0.0)
                 };
                 let lambda = self.reach.weight();
                 self.reach.update(
@@ -357,15 +507,32 @@ impl Estimator {
                     libm::fabs(lambda * raw) > p.max_delta,
                 );
                 let lambda = self.reach.weight();
-                if self.reach.out() {
+                let mean_misfit = self.reach.out()
+                    && self.reach.reason() != super::reach::ReachReason::INJECTION_SATURATED;
+                if self.reach.out() && (mean_misfit || !p.bit.separate) {
                     // The misfit is not the parameters': back to the configured values.
-                    self.scale += p.k_mu.min(1.0) * (1.0 - self.scale);
-                    self.wall_scale += p.k_mu.min(1.0) * (1.0 - self.wall_scale);
+                    let k = p.k_mu.min(1.0);
+                    self.scale += k * (1.0 - self.scale);
+                    self.wall_scale += k * (1.0 - self.wall_scale);
+                    for i in 0..2 {
+                        self.bit[i] += k * (p.bit.nominal[i] - self.bit[i]);
+                    }
+                } else if self.reach.out() {
+                    // Out of reach only because the injection saturates, with the headroom
+                    // covering the mean: a law of the wrong magnitude makes the innovation
+                    // swing as a misfit's onset does. Hold: relaxing would undo what the
+                    // identification found, adapting would let an offset the model cannot
+                    // produce into the bit law before the mean shows it (measured: contact and
+                    // +15 kN·m cases worse than open loop).
+                } else if p.bit.separate {
+                    self.identify_on_mean(g, g_w);
+                    self.identify_on_peaks(e + twin_torque, twin_torque, sense.breakout);
                 } else {
                     let step = p.k_mu * self.e_mean / (t_ref * (1.0 + r * r));
                     self.scale = (self.scale + step).clamp(p.scale_min, p.scale_max);
                     self.wall_scale =
                         (self.wall_scale + step * r).clamp(p.wall_scale_min, p.wall_scale_max);
+                    self.bit = p.bit.nominal.map(|x| x * self.scale);
                 }
                 // ψ_hp, the angle the mean-free injection accumulates by construction, is not
                 // restored (restoring it would re-introduce the mean speed error); of it, only
@@ -410,6 +577,11 @@ impl Estimator {
             }
             _ => flags |= EstimatorFlags::HOOK_UNUSED,
         }
+        self.torque_ratio = if p.bit.separate && nominal_torque > 0.0 {
+            (self.bit[0] * g[0] + self.bit[1] * g[1]) / nominal_torque
+        } else {
+            self.scale
+        };
         if self.innovation_rms() > p.quality_nm {
             flags |= EstimatorFlags::POOR_QUALITY;
         }
@@ -419,6 +591,96 @@ impl Estimator {
                     & EstimatorFlags::REACH_REASON_MASK);
         }
         self.flags = flags;
+    }
+
+    /// The mean-torque identification (module head): a normalised-gradient step on the mean
+    /// torque balance `T̄ ≈ Σ g_i·p_i + s_w·g_w` along one direction v of the bit's parameters
+    /// and the wall scale's own, minimum-norm between the two in relative terms. Depth of cut:
+    /// v = (ε_T, μγ), one common relative step (the mean torque at one WOB cannot tell them
+    /// apart). Paper: v = (B/(W·R))·(1, 1) with B = Σ g_i·p_i the bit's torque, μ_c and μ_s
+    /// shifted alike, so that μ_s − μ_c (the velocity weakening, set by the break-away peaks)
+    /// is kept; scaled so that Σ g_i·v_i = B, the bit's share against the wall's being its
+    /// torque's as with a common relative step. A parameter at the bound the
+    /// step pushes it to is left out; projection onto the bounds, and μ_s ≥ μ_c.
+    fn identify_on_mean(&mut self, g: [f64; 2], g_w: f64) {
+        let p = &self.p;
+        let up = self.e_mean > 0.0;
+        let free = |x: f64, lo: f64, hi: f64| if up { x < hi } else { x > lo };
+        // Scaled so that the bit's share of the step against the wall's is its torque's, as a
+        // common relative step would give: Σ g_i·v_i = B.
+        let b_now = g[0] * self.bit[0] + g[1] * self.bit[1];
+        let dir = match p.bit.law {
+            IdentLaw::Paper => {
+                let shift = b_now / (g[0] + g[1]);
+                [shift, shift]
+            }
+            IdentLaw::DepthOfCut => self.bit,
+        };
+        let mut v = [0.0; 2];
+        for (i, v) in v.iter_mut().enumerate() {
+            if p.bit.on_mean(i) && free(self.bit[i], p.bit.min[i], p.bit.max[i]) {
+                *v = dir[i];
+            }
+        }
+        let bit = g[0] * v[0] + g[1] * v[1];
+        let wall = if free(self.wall_scale, p.wall_scale_min, p.wall_scale_max) {
+            g_w * self.wall_scale
+        } else {
+            0.0
+        };
+        let den = bit * bit + wall * wall;
+        if !(den > TORQUE_REF_FLOOR_NM * TORQUE_REF_FLOOR_NM) {
+            return;
+        }
+        let a = p.k_mu * self.e_mean / den;
+        for i in 0..2 {
+            self.bit[i] = (self.bit[i] + a * bit * v[i]).clamp(p.bit.min[i], p.bit.max[i]);
+        }
+        self.wall_scale = (self.wall_scale * (1.0 + a * wall))
+            .clamp(p.wall_scale_min, p.wall_scale_max);
+        if p.bit.law == IdentLaw::Paper {
+            self.bit[1] = self.bit[1].max(self.bit[0]);
+        }
+    }
+
+    /// The break-away identification of μ_s (paper law; module head): decaying peaks of the
+    /// noise-filtered measured and twin surface torque; while the measured torque swings more
+    /// than the threshold above its mean (stick–slip: the peaks are break-outs), μ_s moves by
+    /// the peak innovation less the mean innovation (which μ_c explains), normalised by
+    /// ∂T_s/∂μ_s = W·R.
+    fn identify_on_peaks(&mut self, measured: f64, twin: f64, breakout: f64) {
+        let p = &self.p;
+        if !p.bit.peak_identified() || !(measured.is_finite() && twin.is_finite()) {
+            return;
+        }
+        if self.peak_samples == 0 {
+            (self.lp_meas, self.lp_twin, self.mean_meas) = (measured, twin, measured);
+            (self.peak_meas, self.peak_twin) = (measured, twin);
+        }
+        self.peak_samples = self.peak_samples.saturating_add(1);
+        self.lp_meas += p.a_peak * (measured - self.lp_meas);
+        self.lp_twin += p.a_peak * (twin - self.lp_twin);
+        self.mean_meas += p.a_win * (measured - self.mean_meas);
+        let decay = |peak: f64, x: f64| x.max(peak - p.a_win * (peak - x));
+        self.peak_meas = decay(self.peak_meas, self.lp_meas);
+        self.peak_twin = decay(self.peak_twin, self.lp_twin);
+        // Observable: a swing above the mean (stick–slip), the detectors filled (τ_w), a real
+        // break-out torque. (A step D of the torque level looks like a swing for ≈ τ_w: it moves
+        // μ_s by at most ≈ (τ_w/τ_μ)·D/(W·R), 0.014 for 2 kN·m on the paper bit.)
+        if !(self.peak_meas - self.mean_meas > p.bit.swing_nm
+            && self.peak_samples > p.reach.dwell_steps
+            && breakout > TORQUE_REF_FLOOR_NM)
+        {
+            return;
+        }
+        let e_b = (self.peak_meas - self.peak_twin) - self.e_mean;
+        if !e_b.is_finite() {
+            return;
+        }
+        self.e_break = e_b;
+        self.bit[1] = (self.bit[1] + p.k_mu * e_b / breakout)
+            .clamp(p.bit.min[1], p.bit.max[1])
+            .max(self.bit[0]);
     }
 
     /// Forget the injection state (after a state recovery); the adapted parameters are kept
@@ -441,7 +703,8 @@ impl Estimator {
         est.torque_innovation_rms_nm = self.innovation_rms();
         est.hook_load_innovation_n = self.e_hook;
         est.speed_correction_rad_s = self.delta;
-        est.friction_scale = self.scale;
+        est.friction_scale = self.torque_ratio;
+        est.breakout_innovation_nm = self.e_break;
         est.wob_offset_n = self.wob_offset;
         est.estimator = self.flags;
         if self.reach.backed_off() {
@@ -454,8 +717,34 @@ impl Estimator {
 mod tests {
     use super::*;
 
+    /// The paper law's sensitivities with W·R = 23.1 kN·m and e^(−γΩ) = 0.1: the configured
+    /// μ_c = 0.02, μ_s = 0.08 give 600 N·m.
+    const WR: f64 = 600.0 / 0.026;
+    fn sense() -> BitSense {
+        BitSense {
+            mean: [0.9 * WR, 0.1 * WR],
+            breakout: WR,
+        }
+    }
+
+    fn params_with(cfg: &EstimatorConfig, dt: f64) -> Params {
+        let bit = BitParams::new(cfg, IdentLaw::Paper, [0.02, 0.08]);
+        Params::new(cfg, bit, 1.273e6, 0.1262, dt)
+    }
+
     fn params(dt: f64) -> Params {
-        Params::new(&EstimatorConfig::default(), 1.273e6, 0.1262, dt)
+        params_with(&EstimatorConfig::default(), dt)
+    }
+
+    /// The estimator before issue 15 item 4: one friction scale on μ_c and μ_s.
+    fn shared_params(dt: f64) -> Params {
+        params_with(
+            &EstimatorConfig {
+                identify_bit_law: false,
+                ..Default::default()
+            },
+            dt,
+        )
     }
 
     /// The matched impedance of the paper's drill pipe is ≈ 401 N·m·s/rad.
@@ -472,13 +761,14 @@ mod tests {
     fn bounded_on_persistent_and_bad_innovations() {
         let cfg = EstimatorConfig {
             reach_margin_knm: 0.0,
+            identify_bit_law: false,
             ..Default::default()
         };
-        let p = Params::new(&cfg, 1.273e6, 0.1262, 1e-3);
+        let p = params_with(&cfg, 1e-3);
         let mut o = Estimator::new(p);
         for k in 0..200_000 {
             let t = if k % 7 == 0 { f64::NAN } else { 25e3 };
-            o.update(Some(t), Some(-1e9), 0.0, 0.0, 0.0, 600.0, 140e3, 0.0);
+            o.update(Some(t), Some(-1e9), 0.0, 0.0, 0.0, sense(), 140e3, 0.0);
             assert!(o.speed_correction().abs() <= p.max_delta + 1e-12);
         }
         assert_eq!(o.friction_scale(), p.scale_max);
@@ -486,7 +776,7 @@ mod tests {
         // the hook innovation −1e9 N is implausible (gated): no WOB adaptation
         assert_eq!(o.wob_offset(), 0.0);
         for _ in 0..100_000 {
-            o.update(None, Some(1.0e6), 0.0, 1.0e6, 1.5e6, 600.0, 140e3, 0.0);
+            o.update(None, Some(1.0e6), 0.0, 1.0e6, 1.5e6, sense(), 140e3, 0.0);
         }
         // G_b − H − W_set = 360 kN: clamped to the bound
         assert_eq!(o.wob_offset(), p.max_wob);
@@ -509,7 +799,7 @@ mod tests {
         let mut trip = None;
         let mut last = o.speed_correction();
         for k in 0..200_000 {
-            o.update(Some(25e3), None, 0.0, 0.0, 0.0, 600.0, 140e3, 0.0);
+            o.update(Some(25e3), None, 0.0, 0.0, 0.0, sense(), 140e3, 0.0);
             if o.reach().out() && trip.is_none() {
                 trip = Some(k);
             }
@@ -521,7 +811,13 @@ mod tests {
                 "step {k}"
             );
             last = d;
-            assert!(o.friction_scale() <= 1.01, "{}", o.friction_scale());
+            assert!(
+                o.friction_scale() <= 1.01,
+                "{k}: {} {:?} out {}",
+                o.friction_scale(),
+                o.bit_params(),
+                o.reach().out()
+            );
         }
         assert!(trip.unwrap() < 1000, "{trip:?}");
         let mut e = Estimate::default();
@@ -554,7 +850,7 @@ mod tests {
             let (g_b, w_set) = (1.5e6, 140e3);
             let h_before = g_b - w_set;
             for _ in 0..10 {
-                o.update(None, Some(h_before), 0.0, h_before, g_b, 600.0, w_set, 0.0);
+                o.update(None, Some(h_before), 0.0, h_before, g_b, sense(), w_set, 0.0);
             }
             assert!(o.wob_offset().abs() < 1e-6);
             let w_true = w_set + 10e3;
@@ -567,7 +863,7 @@ mod tests {
                     0.0,
                     g_b - w_twin,
                     g_b,
-                    600.0,
+                    sense(),
                     w_set,
                     0.0,
                 );
@@ -589,7 +885,7 @@ mod tests {
         let e0 = 400.0; // e/Z ≈ 1 rad/s
         let mut worst_late = 0.0f64;
         for k in 0..(120.0 / dt) as usize {
-            o.update(Some(e0), None, 0.0, 0.0, 0.0, 600.0, 140e3, 0.0);
+            o.update(Some(e0), None, 0.0, 0.0, 0.0, sense(), 140e3, 0.0);
             if k as f64 * dt > 90.0 {
                 worst_late = worst_late.max(o.speed_correction().abs());
             }
@@ -600,7 +896,7 @@ mod tests {
         for k in 0..(60.0 / dt) as usize {
             let t = k as f64 * dt;
             let e = e0 + 200.0 * libm::sin(2.0 * core::f64::consts::PI * 0.1 * t);
-            o.update(Some(e), None, 0.0, 0.0, 0.0, 600.0, 140e3, 0.0);
+            o.update(Some(e), None, 0.0, 0.0, 0.0, sense(), 140e3, 0.0);
             if t > 30.0 {
                 peak = peak.max(o.speed_correction().abs());
             }
@@ -615,18 +911,18 @@ mod tests {
     /// correction s·T_ref + s_w·T_w is the same.
     #[test]
     fn friction_adaptation_is_shared_with_the_wall() {
-        let p = params(1e-3);
+        let p = shared_params(1e-3);
         let (t_ref, e) = (600.0, 60.0);
         let mut bit_only = Estimator::new(p);
         let mut shared = Estimator::new(p);
         // the twin's wall torque settles in its low-pass first (no torque channel: frozen)
         for _ in 0..200_000 {
-            shared.update(None, None, 0.0, 0.0, 0.0, t_ref, 140e3, t_ref);
+            shared.update(None, None, 0.0, 0.0, 0.0, sense(), 140e3, t_ref);
         }
         assert_eq!(shared.friction_scale(), 1.0);
         for _ in 0..20_000 {
-            bit_only.update(Some(e), None, 0.0, 0.0, 0.0, t_ref, 140e3, 0.0);
-            shared.update(Some(e), None, 0.0, 0.0, 0.0, t_ref, 140e3, t_ref);
+            bit_only.update(Some(e), None, 0.0, 0.0, 0.0, sense(), 140e3, 0.0);
+            shared.update(Some(e), None, 0.0, 0.0, 0.0, sense(), 140e3, t_ref);
         }
         assert_eq!(bit_only.wall_friction_scale(), 1.0);
         let (db, dw) = (
@@ -650,8 +946,8 @@ mod tests {
             enabled: false,
             ..Default::default()
         };
-        let mut o = Estimator::new(Params::new(&cfg, 1.0, 1.0, 1e-3));
-        o.update(Some(1e3), Some(1e3), 0.0, 0.0, 0.0, 600.0, 1e3, 0.0);
+        let mut o = Estimator::new(params_with(&cfg, 1e-3));
+        o.update(Some(1e3), Some(1e3), 0.0, 0.0, 0.0, sense(), 1e3, 0.0);
         assert_eq!(o.speed_correction(), 0.0);
         assert_eq!(o.friction_scale(), 1.0);
         let mut e = Estimate::default();

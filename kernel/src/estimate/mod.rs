@@ -4,8 +4,9 @@
 //!   sliding window (bounded memory and work);
 //! * [`estimator`] — the online estimator configured by `[estimator]`: an impedance-matched
 //!   output-injection observer at the top from the measured surface torque, and bounded
-//!   adaptation of the bit and wall friction scales and of a WOB offset from the measured torque
-//!   and hook load (docs/estimation.md; MODEL.md §3.1, §4, §6);
+//!   identification of the bit law's parameters (μ_c, μ_s from the mean and the break-away
+//!   peaks; ε_T, μγ of the depth-of-cut law), of the wall friction scale and of a WOB offset from
+//!   the measured torque and hook load (docs/estimation.md; MODEL.md §3.1, §4, §6);
 //! * [`reach`] — the estimator's out-of-reach supervisor (issue 15 item 5): a torque misfit the
 //!   bounded adaptation cannot explain is detected with hysteresis, and the injection backs off
 //!   smoothly to the open-loop boundary.

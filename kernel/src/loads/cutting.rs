@@ -24,8 +24,12 @@
 //!   not cut in reverse), the frictional torque both ways; at rest the torque is anything in
 //!   [−T_f, T_c + T_f]. So breaking loose forward needs T_c + T_f, backward only T_f.
 //!
-//! The estimator's friction scale multiplies both torque parts (`torque_scale`, 1 = nominal): it
-//! corrects the torque level at a given weight (ε of the torque and μγ together), not the weight.
+//! The estimator identifies the two torque parameters online (docs/estimation.md
+//! "Identification"): the specific energy of the cutting *torque* ε_T (`torque_energy`;
+//! T_c = ½·a²·ε_T·d, the weight side W_c = a·ζ·ε·d keeps the configured ε, so the depth of cut
+//! at a given weight and the law's ROP are unchanged: an ε_T ≠ ε is a ratio T_c/W_c = a·ε_T/(2ζε)
+//! other than the configured one) and μγ. It corrects the torque at a given weight, not the
+//! weight.
 //!
 //! **Depth of cut** from the bit's axial and angular motion over one blade passage, through the
 //! bottom-hole profile [`Profile`]: M bins over one blade sector 2π/n (the bottom is n-fold
@@ -71,8 +75,9 @@ pub struct DepthOfCut {
     pub contact_max: f64,
     /// μγ.
     pub mu_gamma: f64,
-    /// Scale on both torque parts (the estimator's friction scale; 1 = as configured).
-    pub torque_scale: f64,
+    /// Specific energy of the cutting torque ε_T, Pa (T_c = ½·a²·ε_T·d): ε as configured,
+    /// identified online by the estimator (the weight side keeps ε).
+    pub torque_energy: f64,
 }
 
 /// The bit's axial solve under the depth-of-cut law.
@@ -95,10 +100,10 @@ impl DepthOfCut {
         self.blades * self.radius * self.zeta * self.epsilon
     }
 
-    /// Cutting torque per blade depth, ∂T_c/∂d_n = ½·n·a²·ε (N·m/m), unscaled.
+    /// Cutting torque per blade depth, ∂T_c/∂d_n = ½·n·a²·ε_T (N·m/m).
     #[inline]
     pub fn cutting_torque_rate(&self) -> f64 {
-        0.5 * self.blades * self.radius * self.radius * self.epsilon
+        0.5 * self.blades * self.radius * self.radius * self.torque_energy
     }
 
     /// Cutting weight W_c at depth of cut per blade `d_n` (negative depth cuts nothing), N.
@@ -107,19 +112,19 @@ impl DepthOfCut {
         self.cutting_stiffness() * d_n.max(0.0)
     }
 
-    /// Torque resisting forward rotation, (T_c + T_f)·scale, N·m.
+    /// Torque resisting forward rotation, T_c + T_f, N·m.
     #[inline]
     pub fn forward_torque(&self, d_n: f64, w_f: f64) -> f64 {
-        self.torque_scale * (self.cutting_torque_rate() * d_n.max(0.0) + self.friction_torque(w_f))
+        self.cutting_torque_rate() * d_n.max(0.0) + self.friction_torque(w_f)
     }
 
-    /// Torque resisting backward rotation (its magnitude), T_f·scale, N·m.
+    /// Torque resisting backward rotation (its magnitude), T_f, N·m.
     #[inline]
     pub fn backward_torque(&self, w_f: f64) -> f64 {
-        self.torque_scale * self.friction_torque(w_f)
+        self.friction_torque(w_f)
     }
 
-    /// Unscaled frictional torque ½·μγ·a·W_f of a contact force `w_f`, N·m.
+    /// Frictional torque ½·μγ·a·W_f of a contact force `w_f`, N·m.
     #[inline]
     pub fn friction_torque(&self, w_f: f64) -> f64 {
         0.5 * self.mu_gamma * self.radius * w_f.max(0.0)
@@ -385,7 +390,7 @@ mod tests {
             zeta: 0.8,
             contact_max: 0.1667 * 0.66e6,
             mu_gamma: 0.5,
-            torque_scale: 1.0,
+            torque_energy: 100e6,
         }
     }
 
@@ -511,13 +516,17 @@ mod tests {
                 assert_eq!(r.torque, t);
             }
         }
-        // The estimator's scale multiplies both parts.
+        // The identified parameters: ε_T scales the cutting torque only (not the weight), μγ the
+        // frictional torque only.
         let s = DepthOfCut {
-            torque_scale: 1.5,
+            torque_energy: 1.5 * l.torque_energy,
+            mu_gamma: 0.5 * l.mu_gamma,
             ..l
         };
-        assert!((s.forward_torque(d_n, w_f) - 1.5 * fwd).abs() < 1e-9);
-        assert!((s.backward_torque(w_f) - 1.5 * bwd).abs() < 1e-9);
+        let t_c = l.cutting_torque_rate() * d_n;
+        assert!((s.forward_torque(d_n, w_f) - (1.5 * t_c + 0.5 * bwd)).abs() < 1e-9);
+        assert!((s.backward_torque(w_f) - 0.5 * bwd).abs() < 1e-9);
+        assert_eq!(s.cutting_weight(d_n), l.cutting_weight(d_n));
     }
 
     /// Drive the profile with prescribed kinematics (ROP v, bit angle θ(t)) through a speed

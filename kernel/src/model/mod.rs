@@ -251,7 +251,7 @@ impl<const N: usize> Model<N> {
                 zeta: d.zeta,
                 contact_max: radius * d.contact_strength_mn_m * MPA,
                 mu_gamma: d.contact_friction,
-                torque_scale: 1.0,
+                torque_energy: d.specific_energy_mpa * MPA,
             }
         });
         Ok(Self {

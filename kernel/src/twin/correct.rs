@@ -14,8 +14,7 @@
 use drilltwin_shared::wire::{Health, OperatingState};
 
 use super::Twin;
-use crate::loads::bit::BitLaw;
-use crate::loads::cutting::DepthOfCut;
+use crate::estimate::estimator::{BitSense, IdentLaw};
 
 impl<const N: usize> Twin<N> {
     /// Update the estimator with this step's accepted input (`health` says which channels were
@@ -41,11 +40,7 @@ impl<const N: usize> Twin<N> {
         // string's.
         let hook = (drilling && !health.has(Health::HELD_HOOK_LOAD))
             .then_some(good.hook_load_n - self.rig.block_weight_n);
-        let nominal = BitLaw {
-            mu_c: self.mu_nominal.0,
-            mu_s: self.mu_nominal.1,
-            ..self.model.bit
-        };
+        let sense = self.bit_sense(w0, omega);
         self.estimator.update(
             torque,
             hook,
@@ -54,26 +49,21 @@ impl<const N: usize> Twin<N> {
             self.estimate.top_drive_torque_nm,
             self.estimate.hook_load_n,
             self.buoyed_weight,
-            match self.model.cut {
-                Some(law) => {
-                    DepthOfCut {
-                        torque_scale: 1.0,
-                        ..law
-                    }
-                    .at_weight(w0)
-                    .2
-                }
-                None => nominal.slip_torque(w0, omega),
-            },
+            sense,
             w0,
             // the twin's wellbore friction torque (resisting positive), previous step
             -self.work.contact.iter().map(|c| c.torque).sum::<f64>(),
         );
-        let s = self.estimator.friction_scale();
-        self.model.bit.mu_c = self.mu_nominal.0 * s;
-        self.model.bit.mu_s = self.mu_nominal.1 * s;
-        if let Some(law) = self.model.cut.as_mut() {
-            law.torque_scale = s;
+        let [p1, p2] = self.estimator.bit_params();
+        match self.model.cut.as_mut() {
+            Some(law) => {
+                law.torque_energy = p1;
+                law.mu_gamma = p2;
+            }
+            None => {
+                self.model.bit.mu_c = p1;
+                self.model.bit.mu_s = p2;
+            }
         }
         // Only written when the scale moved (a loop over every node's wall otherwise costs
         // ≈ 8 Ir per node on every step: benches/README, gungraun).
@@ -87,6 +77,42 @@ impl<const N: usize> Twin<N> {
         omega += self.estimator.speed_correction();
         w0 = (w0 + self.estimator.wob_offset()).max(0.0);
         (omega, w0)
+    }
+
+    /// The configured bit law's torque sensitivities to the identified parameters at the WOB
+    /// set-point `w0` and the surface speed `omega` (estimator head, "Identification"): the
+    /// paper law's slip torque W·R·(μ_c·(1 − e^(−γΩ)) + μ_s·e^(−γΩ)) and break-out torque
+    /// μ_s·W·R; the depth-of-cut law's ½·n·a²·ε_T·d_n + ½·μγ·a·W_f at its static split of W.
+    fn bit_sense(&self, w0: f64, omega: f64) -> BitSense {
+        match self.model.cut {
+            Some(law) => {
+                let (d_n, w_f, _) = law.at_weight(w0);
+                BitSense {
+                    mean: [
+                        0.5 * law.blades * law.radius * law.radius * d_n,
+                        0.5 * law.radius * w_f,
+                    ],
+                    breakout: 0.0,
+                }
+            }
+            None => {
+                let wr = w0.max(0.0) * self.model.bit.radius;
+                let e = libm::exp(-self.model.bit.gamma * libm::fabs(omega));
+                BitSense {
+                    mean: [wr * (1.0 - e), wr * e],
+                    breakout: wr,
+                }
+            }
+        }
+    }
+
+    /// The law the estimator identifies and its configured parameters (paper: μ_c, μ_s; depth
+    /// of cut: ε_T in Pa, μγ).
+    pub(super) fn ident_law(model: &crate::model::Model<N>) -> (IdentLaw, [f64; 2]) {
+        match model.cut {
+            Some(law) => (IdentLaw::DepthOfCut, [law.torque_energy, law.mu_gamma]),
+            None => (IdentLaw::Paper, [model.bit.mu_c, model.bit.mu_s]),
+        }
     }
 }
 
@@ -108,9 +134,9 @@ mod tests {
         assert_eq!(t.model.bit, bit);
     }
 
-    /// With a measured torque well above the twin's, the friction scale grows and is written
-    /// into the bit law (μ_c, μ_s scaled alike), the speed correction is the estimator's, and
-    /// the WOB set-point carries its offset (a hook load below the twin's: more WOB).
+    /// With a measured torque well above the twin's, the identified μ_c grows and is written
+    /// into the bit law (μ_s ≥ μ_c), the speed correction is the estimator's, and the WOB
+    /// set-point carries its offset (a hook load below the twin's: more WOB).
     #[test]
     fn corrections_reach_the_model_and_the_set_points() {
         let mut t = paper(|_| {});
@@ -126,8 +152,10 @@ mod tests {
         }
         let s = t.estimator.friction_scale();
         assert!(s > 1.0, "friction scale {s}");
-        assert_eq!(t.model.bit.mu_c, mu_c * s);
-        assert_eq!(t.model.bit.mu_s, mu_s * s);
+        let [p1, p2] = t.estimator.bit_params();
+        assert!(p1 > mu_c, "μ_c {p1}");
+        assert_eq!(p2, mu_s, "μ_s: no break-away peaks seen");
+        assert_eq!((t.model.bit.mu_c, t.model.bit.mu_s), (p1, p2));
         assert_eq!(out.0, 12.0 + t.estimator.speed_correction());
         assert!(t.estimator.speed_correction() != 0.0);
         assert!(t.estimator.wob_offset() > 0.0);

@@ -133,9 +133,9 @@ pub struct Twin<const N: usize> {
     classifier: Classifier,
     tool_on_since: Option<f64>,
     severity: Severity,
-    /// The online estimator (docs/estimation.md) and the configured μ_c, μ_s it scales.
+    /// The online estimator (docs/estimation.md; it holds the configured bit-law parameters it
+    /// identifies).
     estimator: Estimator,
-    mu_nominal: (f64, f64),
     /// The configured wellbore contact friction μ_w the estimator's wall-friction scale scales.
     mu_wall_nominal: f64,
     /// The μ_w currently written into `model.wall` (the nominal one until the scale moves).
@@ -206,11 +206,14 @@ impl<const N: usize> Twin<N> {
             severity: Severity::new(cfg.sim.severity_window_s, cfg.sim.dt_s),
             estimator: Estimator::new(estimator::Params::new(
                 &cfg.estimator,
+                {
+                    let (law, nominal) = Self::ident_law(&model);
+                    estimator::BitParams::new(&cfg.estimator, law, nominal)
+                },
                 model.elem[0].gj,
                 model.elem[0].rho_j,
                 cfg.sim.dt_s,
             )),
-            mu_nominal: (model.bit.mu_c, model.bit.mu_s),
             mu_wall_nominal: cfg.contact.friction,
             mu_wall_applied: cfg.contact.friction,
             buoyed_weight: 0.0,

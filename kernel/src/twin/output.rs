@@ -116,8 +116,20 @@ impl<const N: usize> Twin<N> {
             motor_speed_rad_s: motor_speed,
             motor_torque_nm: motor_torque,
             motor_differential_pressure_pa: motor_dp,
+            wall_friction: self.mu_wall_applied,
             ..Estimate::default()
         };
+        // The bit-law parameters in use (identified by the estimator when it is on).
+        match self.model.cut {
+            Some(law) => {
+                est.bit_torque_energy_pa = law.torque_energy;
+                est.bit_contact_friction = law.mu_gamma;
+            }
+            None => {
+                est.bit_coulomb_friction = self.model.bit.mu_c;
+                est.bit_static_friction = self.model.bit.mu_s;
+            }
+        }
         self.estimator.fill(&mut est);
         est
     }

@@ -701,7 +701,36 @@ pub struct EstimatorConfig {
     /// on the mean, once the mean has settled), s. The back-off itself is immediate: the
     /// speed correction then decays with `injection_time_constant_s` (no step in the twin's top
     /// speed).
-    pub return_time_constant_s: f64,
+    pub return_time_constant_s: f64,    /// Identify the bit law's parameters separately (docs/estimation.md "Identification",
+    /// issue 15 item 4): the paper law's μ_c from the mean torque and μ_s from the break-away
+    /// peaks, the depth-of-cut law's ε_T and μγ from the mean torque, each within the physical
+    /// bounds below. false: one friction scale on all of them within
+    /// `friction_scale_min`–`friction_scale_max` (the estimator before item 4).
+    pub identify_bit_law: bool,
+    /// Paper law: lower bound of the identified Coulomb friction μ_c.
+    pub coulomb_friction_min: f64,
+    /// Paper law: upper bound of μ_c. 0.5: with μ_s ≤ 0.6 the paper law reaches a PDC's
+    /// μ_b = 3T/(D·W) ≈ 0.3–0.6 (PHYSICS-REVIEW §A2), 12.6× the paper's 0.04–0.12.
+    pub coulomb_friction_max: f64,
+    /// Paper law: lower bound of the identified static friction μ_s (μ_s ≥ μ_c always).
+    pub static_friction_min: f64,
+    /// Paper law: upper bound of μ_s.
+    pub static_friction_max: f64,
+    /// Depth-of-cut law: lower bound of the identified specific energy of the cutting torque
+    /// ε_T, MPa. 5 MPa with μγ ≥ 0.02 lets the PDC-like set come down to the paper law's torque
+    /// (0.6 kN·m at 140 kN, μ_b ≈ 0.04).
+    pub torque_energy_min_mpa: f64,
+    /// Depth-of-cut law: upper bound of ε_T, MPa. 150 MPa with μγ ≤ 0.8: at most ≈ 12 kN·m at
+    /// 140 kN on the paper's bit (μ_b ≈ 0.75, above a sharp PDC's 0.6).
+    pub torque_energy_max_mpa: f64,
+    /// Depth-of-cut law: lower bound of the identified wear-flat friction μγ.
+    pub contact_friction_min: f64,
+    /// Depth-of-cut law: upper bound of μγ.
+    pub contact_friction_max: f64,
+    /// Paper law: μ_s is identified only while the measured surface torque swings more than
+    /// this above its mean (break-away peaks: stick–slip), kN·m. 1.0: 10× the 1 % torque noise
+    /// of the evaluation at 10 kN·m, well below the 5–15 kN·m swing of stick–slip (not tuned).
+    pub breakout_swing_knm: f64,
 }
 
 impl Default for EstimatorConfig {
@@ -725,6 +754,16 @@ impl Default for EstimatorConfig {
             max_hook_innovation_kn: 300.0,
             reach_margin_knm: 2.0,
             return_time_constant_s: 5.0,
+            identify_bit_law: true,
+            coulomb_friction_min: 0.005,
+            coulomb_friction_max: 0.5,
+            static_friction_min: 0.01,
+            static_friction_max: 0.6,
+            torque_energy_min_mpa: 5.0,
+            torque_energy_max_mpa: 150.0,
+            contact_friction_min: 0.02,
+            contact_friction_max: 0.8,
+            breakout_swing_knm: 1.0,
         }
     }
 }

@@ -436,6 +436,26 @@ impl Config {
             1.0e-3,
             3600.0,
         )?;
+        // The identification's bounds (physical ranges; the twin widens them to hold the
+        // configured law's own values, where it starts).
+        for (key, v, lo, hi) in [
+            ("estimator.coulomb_friction_min", x.coulomb_friction_min, 1.0e-4, 5.0),
+            ("estimator.coulomb_friction_max", x.coulomb_friction_max, x.coulomb_friction_min, 5.0),
+            ("estimator.static_friction_min", x.static_friction_min, 1.0e-4, 5.0),
+            ("estimator.static_friction_max", x.static_friction_max, x.static_friction_min, 5.0),
+            ("estimator.torque_energy_min_mpa", x.torque_energy_min_mpa, 0.01, 1.0e4),
+            ("estimator.torque_energy_max_mpa", x.torque_energy_max_mpa, x.torque_energy_min_mpa, 1.0e4),
+            ("estimator.contact_friction_min", x.contact_friction_min, 1.0e-4, 5.0),
+            ("estimator.contact_friction_max", x.contact_friction_max, x.contact_friction_min, 5.0),
+        ] {
+            check(k(key), v, lo, hi)?;
+        }
+        check(
+            k("estimator.breakout_swing_knm"),
+            x.breakout_swing_knm,
+            TINY,
+            1.0e4,
+        )?;
         let d = &self.top_drive;
         check(
             k("top_drive.rated_torque_knm"),

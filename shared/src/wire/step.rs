@@ -173,7 +173,7 @@ impl Health {
 #[cfg_attr(
     feature = "iceoryx2",
     derive(ZeroCopySend),
-    type_name("drilltwin.Estimate.v3")
+    type_name("drilltwin.Estimate.v4")
 )]
 #[repr(C)]
 pub struct Estimate {
@@ -221,7 +221,10 @@ pub struct Estimate {
     pub hook_load_innovation_n: f64,
     /// Top-speed correction δ of the observer (twin top speed − measured surface speed), rad/s.
     pub speed_correction_rad_s: f64,
-    /// Adapted scale on the bit–rock friction coefficients μ_c and μ_s (1 = as configured).
+    /// The bit law's torque at the operating point over the configured law's (1 = as
+    /// configured): the single adapted scale on μ_c and μ_s (or on both torque parts of the
+    /// depth-of-cut law) with `estimator.identify_bit_law = false`, the ratio the identified
+    /// parameters give otherwise (docs/estimation.md "Identification").
     pub friction_scale: f64,
     /// Adapted WOB offset added to the WOB set-point, N.
     pub wob_offset_n: f64,
@@ -241,6 +244,24 @@ pub struct Estimate {
     /// Mud motor: its differential pressure ΔP = T / k_T, Pa (0 without a motor): the standpipe
     /// pressure rises by this over the off-bottom pressure.
     pub motor_differential_pressure_pa: f64,
+    /// The paper law's Coulomb friction μ_c in use (identified online by the estimator,
+    /// docs/estimation.md "Identification"; 0 with the depth-of-cut law).
+    pub bit_coulomb_friction: f64,
+    /// The paper law's static friction μ_s in use (identified from break-away peaks; 0 with the
+    /// depth-of-cut law).
+    pub bit_static_friction: f64,
+    /// The depth-of-cut law's specific energy of the cutting torque ε_T in use, Pa (identified
+    /// from the mean torque; 0 with the paper law).
+    pub bit_torque_energy_pa: f64,
+    /// The depth-of-cut law's wear-flat friction μγ in use (identified from the mean torque; 0
+    /// with the paper law).
+    pub bit_contact_friction: f64,
+    /// The wellbore contact friction μ_w in use (the estimator's wall-friction scale × the
+    /// configured `contact.friction`).
+    pub wall_friction: f64,
+    /// Break-away peak innovation (measured − twin surface-torque peak, less the mean
+    /// innovation) that drives the μ_s identification, N·m (0 while μ_s is not observable).
+    pub breakout_innovation_nm: f64,
     /// Health bits ([`Health`]).
     pub health: Health,
     /// Sweeps (node iteration) or iterations (direct) used this step.
@@ -258,7 +279,7 @@ pub struct Estimate {
 }
 
 /// Number of `f64` fields of [`Estimate`].
-pub const ESTIMATE_F64_FIELDS: usize = 28;
+pub const ESTIMATE_F64_FIELDS: usize = 34;
 /// Number of integer fields of [`Estimate`]: `health`, `sweeps`, `stuck`, `estimator`,
 /// `operating_state`, `pumps`.
 pub const ESTIMATE_INT_FIELDS: usize = 6;
@@ -300,6 +321,12 @@ impl Estimate {
         "motor_speed_rad_s",
         "motor_torque_nm",
         "motor_differential_pressure_pa",
+        "bit_coulomb_friction",
+        "bit_static_friction",
+        "bit_torque_energy_pa",
+        "bit_contact_friction",
+        "wall_friction",
+        "breakout_innovation_nm",
         "health",
         "sweeps",
         "stuck",
@@ -340,6 +367,12 @@ impl Estimate {
             self.motor_speed_rad_s,
             self.motor_torque_nm,
             self.motor_differential_pressure_pa,
+            self.bit_coulomb_friction,
+            self.bit_static_friction,
+            self.bit_torque_energy_pa,
+            self.bit_contact_friction,
+            self.wall_friction,
+            self.breakout_innovation_nm,
         ]
     }
 
