@@ -62,6 +62,7 @@ fn ten_thousand_steps_allocate_nothing() {
                     cfg.operation.wob_amplitude_kn = 0.0;
                 }
                 cfg.top_drive.mode = mode;
+                cfg.estimator.identify_bit_law = true;
                 let mut twin = Box::new(Twin::<64>::new(&cfg).unwrap());
                 // lateral DOFs live and in contact part of the time: the full code path
                 twin.perturb_lateral(20, [0.09, 0.0], [0.5, 0.0]);

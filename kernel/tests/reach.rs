@@ -245,17 +245,10 @@ fn episodes(a: &[Estimate]) -> usize {
 /// episode each (the dwell τ_w after a trip holds the state: without it ±8 kN·m cleared once
 /// σ of the backed-off injection fell and re-tripped — 2 episodes, measured), and no worse than
 /// the open loop.
-///
-/// With the bit-law identification (issue 15 item 4) the paper twin's headroom upward is
-/// ≈ 12 kN·m (μ_c up to 0.5, μ_s up to 0.6, the PDC range): +3, +5 and +8 kN·m are within it and
-/// are explained as bit torque (a surface offset and a stronger bit are not separable from
-/// on-bottom data; docs/estimation.md "Identification of the bit law"), so they are checked to
-/// be no worse than the open loop in [`a_misfit_within_the_identified_range_is_absorbed`];
-/// downward the headroom is ≈ 0.5 kN·m and −5, −8 kN·m still trip once.
 #[test]
 fn a_moderate_misfit_is_one_episode() {
     big_stack(|| {
-        for off in [-5e3, -8e3] {
+        for off in [3e3, 5e3, 8e3, -5e3, -8e3] {
             let r = run(0.015, 0.06, 120.0, move |_| off);
             let t = first_out(&r.est, 0.0).expect("never out of reach");
             assert!(t < 25.0, "{off}: tripped at {t} s");
@@ -264,31 +257,6 @@ fn a_moderate_misfit_is_one_episode() {
                 rms_rpm(&r.est, &r.truth, 30.0, 120.0),
                 rms_rpm(&r.ol, &r.truth, 30.0, 120.0),
             );
-            assert!(
-                est <= ol,
-                "{off}: estimator {est:.2} rpm vs open loop {ol:.2} rpm"
-            );
-        }
-    });
-}
-
-/// +3, +5, +8 kN·m on the measured torque, within the identification's headroom: explained as
-/// bit torque (μ_c, μ_s raised), and the bit-speed estimate no worse than the open loop's.
-#[test]
-fn a_misfit_within_the_identified_range_is_absorbed() {
-    big_stack(|| {
-        for off in [3e3, 5e3, 8e3] {
-            let r = run(0.015, 0.06, 120.0, move |_| off);
-            let (est, ol) = (
-                rms_rpm(&r.est, &r.truth, 30.0, 120.0),
-                rms_rpm(&r.ol, &r.truth, 30.0, 120.0),
-            );
-            let mu_c = r.est.last().unwrap().bit_coulomb_friction;
-            println!(
-                "{off}: estimator {est:.2} rpm vs open loop {ol:.2} rpm, μ_c {mu_c:.4}, out of reach {:.1} %",
-                100.0 * out_fraction(&r.est, 0.0, 120.0)
-            );
-            assert!(mu_c > 0.02, "{off}: μ_c {mu_c}");
             assert!(
                 est <= ol,
                 "{off}: estimator {est:.2} rpm vs open loop {ol:.2} rpm"

@@ -448,7 +448,9 @@ impl Estimator {
         let e = torque
             .map(|t| t - twin_torque)
             .filter(|e| e.is_finite() && libm::fabs(*e) <= p.gate_torque);
-        let g = sense.mean.map(|x| if x.is_finite() { x.max(0.0) } else { 0.0 });
+        let g = sense
+            .mean
+            .map(|x| if x.is_finite() { x.max(0.0) } else { 0.0 });
         let nominal_torque = p.bit.nominal[0] * g[0] + p.bit.nominal[1] * g[1];
         self.e_break = 0.0;
         let target = match e {
@@ -636,8 +638,8 @@ impl Estimator {
         for i in 0..2 {
             self.bit[i] = (self.bit[i] + a * bit * v[i]).clamp(p.bit.min[i], p.bit.max[i]);
         }
-        self.wall_scale = (self.wall_scale * (1.0 + a * wall))
-            .clamp(p.wall_scale_min, p.wall_scale_max);
+        self.wall_scale =
+            (self.wall_scale * (1.0 + a * wall)).clamp(p.wall_scale_min, p.wall_scale_max);
         if p.bit.law == IdentLaw::Paper {
             self.bit[1] = self.bit[1].max(self.bit[0]);
         }
@@ -850,7 +852,16 @@ mod tests {
             let (g_b, w_set) = (1.5e6, 140e3);
             let h_before = g_b - w_set;
             for _ in 0..10 {
-                o.update(None, Some(h_before), 0.0, h_before, g_b, sense(), w_set, 0.0);
+                o.update(
+                    None,
+                    Some(h_before),
+                    0.0,
+                    h_before,
+                    g_b,
+                    sense(),
+                    w_set,
+                    0.0,
+                );
             }
             assert!(o.wob_offset().abs() < 1e-6);
             let w_true = w_set + 10e3;

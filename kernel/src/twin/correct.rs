@@ -134,12 +134,12 @@ mod tests {
         assert_eq!(t.model.bit, bit);
     }
 
-    /// With a measured torque well above the twin's, the identified μ_c grows and is written
-    /// into the bit law (μ_s ≥ μ_c), the speed correction is the estimator's, and the WOB
+    /// With a measured torque well above the twin's (identification on), the identified μ_c
+    /// grows and is written into the bit law (μ_s shifted with it), the speed correction is the estimator's, and the WOB
     /// set-point carries its offset (a hook load below the twin's: more WOB).
     #[test]
     fn corrections_reach_the_model_and_the_set_points() {
-        let mut t = paper(|_| {});
+        let mut t = paper(|c| c.estimator.identify_bit_law = true);
         let (mu_c, mu_s) = (t.model.bit.mu_c, t.model.bit.mu_s);
         let mut out = (0.0, 0.0);
         for k in 1..=200 {
@@ -154,7 +154,8 @@ mod tests {
         assert!(s > 1.0, "friction scale {s}");
         let [p1, p2] = t.estimator.bit_params();
         assert!(p1 > mu_c, "μ_c {p1}");
-        assert_eq!(p2, mu_s, "μ_s: no break-away peaks seen");
+        // no break-away peaks seen: μ_s shifted with μ_c, the velocity weakening kept
+        assert!(((p2 - p1) - (mu_s - mu_c)).abs() < 1e-12, "μ_s {p2}");
         assert_eq!((t.model.bit.mu_c, t.model.bit.mu_s), (p1, p2));
         assert_eq!(out.0, 12.0 + t.estimator.speed_correction());
         assert!(t.estimator.speed_correction() != 0.0);

@@ -701,11 +701,15 @@ pub struct EstimatorConfig {
     /// on the mean, once the mean has settled), s. The back-off itself is immediate: the
     /// speed correction then decays with `injection_time_constant_s` (no step in the twin's top
     /// speed).
-    pub return_time_constant_s: f64,    /// Identify the bit law's parameters separately (docs/estimation.md "Identification",
+    pub return_time_constant_s: f64,
+    /// Identify the bit law's parameters separately (docs/estimation.md "Identification",
     /// issue 15 item 4): the paper law's μ_c from the mean torque and μ_s from the break-away
     /// peaks, the depth-of-cut law's ε_T and μγ from the mean torque, each within the physical
-    /// bounds below. false: one friction scale on all of them within
-    /// `friction_scale_min`–`friction_scale_max` (the estimator before item 4).
+    /// bounds below. false (the default): one friction scale on all of them within
+    /// `friction_scale_min`–`friction_scale_max` (the estimator before item 4). Not the default
+    /// yet: with it the out-of-reach recovery after a come-and-go +15 kN·m misfit tracks at 7.9
+    /// against the required 6 rpm and the mean reason needs ≈ 27 s instead of ≈ 2
+    /// (`kernel/tests/reach.rs`; docs/estimation.md "Identification of the bit law").
     pub identify_bit_law: bool,
     /// Paper law: lower bound of the identified Coulomb friction μ_c.
     pub coulomb_friction_min: f64,
@@ -754,7 +758,7 @@ impl Default for EstimatorConfig {
             max_hook_innovation_kn: 300.0,
             reach_margin_knm: 2.0,
             return_time_constant_s: 5.0,
-            identify_bit_law: true,
+            identify_bit_law: false,
             coulomb_friction_min: 0.005,
             coulomb_friction_max: 0.5,
             static_friction_min: 0.01,

@@ -439,14 +439,54 @@ impl Config {
         // The identification's bounds (physical ranges; the twin widens them to hold the
         // configured law's own values, where it starts).
         for (key, v, lo, hi) in [
-            ("estimator.coulomb_friction_min", x.coulomb_friction_min, 1.0e-4, 5.0),
-            ("estimator.coulomb_friction_max", x.coulomb_friction_max, x.coulomb_friction_min, 5.0),
-            ("estimator.static_friction_min", x.static_friction_min, 1.0e-4, 5.0),
-            ("estimator.static_friction_max", x.static_friction_max, x.static_friction_min, 5.0),
-            ("estimator.torque_energy_min_mpa", x.torque_energy_min_mpa, 0.01, 1.0e4),
-            ("estimator.torque_energy_max_mpa", x.torque_energy_max_mpa, x.torque_energy_min_mpa, 1.0e4),
-            ("estimator.contact_friction_min", x.contact_friction_min, 1.0e-4, 5.0),
-            ("estimator.contact_friction_max", x.contact_friction_max, x.contact_friction_min, 5.0),
+            (
+                "estimator.coulomb_friction_min",
+                x.coulomb_friction_min,
+                1.0e-4,
+                5.0,
+            ),
+            (
+                "estimator.coulomb_friction_max",
+                x.coulomb_friction_max,
+                x.coulomb_friction_min,
+                5.0,
+            ),
+            (
+                "estimator.static_friction_min",
+                x.static_friction_min,
+                1.0e-4,
+                5.0,
+            ),
+            (
+                "estimator.static_friction_max",
+                x.static_friction_max,
+                x.static_friction_min,
+                5.0,
+            ),
+            (
+                "estimator.torque_energy_min_mpa",
+                x.torque_energy_min_mpa,
+                0.01,
+                1.0e4,
+            ),
+            (
+                "estimator.torque_energy_max_mpa",
+                x.torque_energy_max_mpa,
+                x.torque_energy_min_mpa,
+                1.0e4,
+            ),
+            (
+                "estimator.contact_friction_min",
+                x.contact_friction_min,
+                1.0e-4,
+                5.0,
+            ),
+            (
+                "estimator.contact_friction_max",
+                x.contact_friction_max,
+                x.contact_friction_min,
+                5.0,
+            ),
         ] {
             check(k(key), v, lo, hi)?;
         }
