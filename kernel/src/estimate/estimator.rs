@@ -631,7 +631,10 @@ impl Estimator {
             0.0
         };
         let den = bit * bit + wall * wall;
-        if !(den > TORQUE_REF_FLOOR_NM * TORQUE_REF_FLOOR_NM) {
+        // (NaN or too small: no step)
+        if den.partial_cmp(&(TORQUE_REF_FLOOR_NM * TORQUE_REF_FLOOR_NM))
+            != Some(core::cmp::Ordering::Greater)
+        {
             return;
         }
         let a = p.k_mu * self.e_mean / den;
@@ -652,7 +655,7 @@ impl Estimator {
     /// ∂T_s/∂μ_s = W·R.
     fn identify_on_peaks(&mut self, measured: f64, twin: f64, breakout: f64) {
         let p = &self.p;
-        if !p.bit.peak_identified() || !(measured.is_finite() && twin.is_finite()) {
+        if !(p.bit.peak_identified() && measured.is_finite() && twin.is_finite()) {
             return;
         }
         if self.peak_samples == 0 {
