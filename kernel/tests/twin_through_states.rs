@@ -8,7 +8,8 @@
 //! measured gap exceeds what the feed's lag can leave; tagging bottom is a contact event whose
 //! force stays within the set-point plus twice the collar's impedance times the approach speed;
 //! in slips the hook carries none of the string; the tool runs only with the pumps on; the
-//! estimator's adaptation is frozen off bottom; no state recovery, time and steps continue.
+//! estimator's adaptation (friction scale, WOB offset, the identified bit-law parameters and μ_w)
+//! is frozen off bottom; no state recovery, time and steps continue.
 //! Then each contradiction flagged with its bit and held, the bit force physically bounded
 //! through them.
 
@@ -161,10 +162,16 @@ fn the_twin_runs_through_every_state() {
         if state.off_bottom()
             && let Some(p) = prev
             && OperatingState::from_code(p.operating_state) == state
-            && (p.friction_scale != e.friction_scale || p.wob_offset_n != e.wob_offset_n)
+            && (p.friction_scale != e.friction_scale
+                || p.wob_offset_n != e.wob_offset_n
+                || p.bit_coulomb_friction != e.bit_coulomb_friction
+                || p.bit_static_friction != e.bit_static_friction
+                || p.wall_friction != e.wall_friction
+                || e.breakout_innovation_nm != 0.0)
         {
             adapt_frozen = false;
         }
+
         prev = Some(*e);
     }
     println!(
