@@ -54,6 +54,17 @@ impl<const N: usize> Twin<N> {
             // the twin's wellbore friction torque (resisting positive), previous step
             -self.work.contact.iter().map(|c| c.torque).sum::<f64>(),
         );
+        self.write_learned(false);
+        omega += self.estimator.speed_correction();
+        w0 = (w0 + self.estimator.wob_offset()).max(0.0);
+        (omega, w0)
+    }
+
+    /// Write what the estimator has learned into the model: the bit law's identified
+    /// parameters, and each wall's μ_w scaled — the walls only when the scale moved (a loop
+    /// over every node's wall otherwise costs ≈ 8 Ir per node on every step: benches/README,
+    /// gungraun) or when `all_walls` (a re-mesh built new walls from the configuration).
+    pub(super) fn write_learned(&mut self, all_walls: bool) {
         let [p1, p2] = self.estimator.bit_params();
         match self.model.cut.as_mut() {
             Some(law) => {
@@ -65,20 +76,15 @@ impl<const N: usize> Twin<N> {
                 self.model.bit.mu_s = p2;
             }
         }
-        // Only written when the scale moved (a loop over every node's wall otherwise costs
-        // ≈ 8 Ir per node on every step: benches/README, gungraun).
         let scale = self.estimator.wall_friction_scale();
         let mu_w = self.mu_wall_nominal * scale;
-        if mu_w != self.mu_wall_applied {
+        if all_walls || mu_w != self.mu_wall_applied {
             // Each wall's own (hole section's) μ_w, scaled.
             for wall in self.model.wall.iter_mut().flatten() {
                 wall.friction = wall.friction_nominal * scale;
             }
             self.mu_wall_applied = mu_w;
         }
-        omega += self.estimator.speed_correction();
-        w0 = (w0 + self.estimator.wob_offset()).max(0.0);
-        (omega, w0)
     }
 
     /// The configured bit law's torque sensitivities to the identified parameters at the WOB

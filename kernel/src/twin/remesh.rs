@@ -253,19 +253,12 @@ impl<const N: usize> Twin<N> {
             // The top's follow of the hole counts from here (the feed restarts at 0).
             self.hole_ref = self.profile.hole_depth();
         }
-        self.lateral_live = self.sys.any_ecc;
+        // A surveyed well loads the lateral DOFs from the start (as `settle`).
+        self.lateral_live = self.sys.any_ecc || self.model.placement.is_some();
         self.refresh_lateral();
         self.init_drive(omega);
-        // The learned scales, written into the new model as the estimator stage does.
-        let s = self.estimator.friction_scale();
-        self.model.bit.mu_c = self.mu_nominal.0 * s;
-        self.model.bit.mu_s = self.mu_nominal.1 * s;
-        if let Some(law) = self.model.cut.as_mut() {
-            law.torque_scale = s;
-        }
-        for wall in self.model.wall.iter_mut().flatten() {
-            wall.friction = self.mu_wall_applied;
-        }
+        // What the estimator learned, written into the new model as the estimator stage does.
+        self.write_learned(true);
         self.estimator
             .carry_across_remesh(self.buoyed_weight - weight_old);
         self.severity.reset();
