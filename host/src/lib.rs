@@ -39,7 +39,9 @@
 //! * [`ingest`] — rig feeds (CSV, WITS0) → `SurfaceSample`s in SI, units converted once;
 //! * [`resample`] — rig time → one input per fixed step;
 //! * [`twin_any`] — a twin of any compiled size, the one place `sim.elements` meets them;
-//! * [`sys`] (pinning, SCHED_FIFO, load average) and [`rng`] (SplitMix64, Box–Muller).
+//! * [`sys`] (pinning, SCHED_FIFO, load average) and [`rng`] (SplitMix64, Box–Muller);
+//! * [`tcp_link`] — a TCP link that keeps itself up (`tcp://` with back-off, `listen://` for
+//!   the next client), the one reconnect logic of the WITS0 input and the WITS0 output.
 //!
 //! # One sample's path (`drilltwin host --input rig.csv`)
 //! 1. `cli/host.rs` loads the configuration ([`config_file`]) and opens the input
@@ -74,4 +76,5 @@ pub mod source;
 pub mod study;
 pub mod survey_file;
 pub mod sys;
+pub mod tcp_link;
 pub mod twin_any;

@@ -4,7 +4,9 @@
 //! incomplete recording, or (without faults or overwrite flow control) a sample or estimate not
 //! accounted for is an error, and so is an input of which no sample was usable (a CSV file
 //! without a surface-speed column or without a usable row is refused before it is streamed:
-//! [`crate::source::file`]).
+//! [`crate::source::file`]). The estimates go back to the rig too, if asked: a WITS0 record to
+//! the EDR (`--wits-out`, [`crate::output::wits0_out`]) and a live web page (`--view`,
+//! [`crate::output::live_view`]), both fed from the session's estimates without waiting.
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -13,6 +15,9 @@ use super::args::{ConfigArg, WaitArg};
 use crate::ingest::csv::TimeBack;
 use crate::link::host_end::FlowControl;
 use crate::link::transport::{SAMPLE_BUFFER, install_stop_signal_handler};
+use crate::output::live_view::LiveView;
+use crate::output::wits0_out::{Wits0Out, Wits0OutSpec};
+use crate::output::wits0_record::EstimateRecord;
 use crate::session::{self, SessionOptions};
 use crate::source::faulty::{FaultSpec, FaultySource};
 use crate::source::wits0_link::DEFAULT_KEEPALIVE_S;
@@ -69,6 +74,23 @@ pub struct Args {
     /// (US: KLB, KFLB, F, PSI, GPM). The item → channel [unit] table is printed at start.
     #[arg(long, default_value = "metric")]
     wits_units: Wits0Units,
+    /// Send the estimates to the rig's EDR as WITS0: `tcp://HOST:PORT` (connect, reconnecting
+    /// with back-off) or `listen://ADDR:PORT` (the EDR connects; one client after the other).
+    /// Record 80, items 8008–8015 in `--wits-units` (table: `output/wits0_record.rs`, README
+    /// "Estimates back to the rig"). A dead EDR never stops the estimation: frames dropped are
+    /// counted in the summary.
+    #[arg(long)]
+    wits_out: Option<Wits0OutSpec>,
+    /// WITS0 output: frames per second of rig time.
+    #[arg(long, default_value_t = 1.0)]
+    wits_out_hz: f64,
+    /// WITS0 output: an item-map file instead of the default record (TOML:
+    /// `[items] bit_speed_rad_s = { item = 8010, unit = "RPM", decimals = 2 }`).
+    #[arg(long)]
+    wits_out_map: Option<PathBuf>,
+    /// Serve a live web page of the estimates at ADDR:PORT (e.g. 127.0.0.1:8080).
+    #[arg(long)]
+    view: Option<String>,
     /// Flow control: `credit:N` (at most N samples unacknowledged, 1..=128; default
     /// credit:64) or `overwrite` (never wait; overwritten samples are counted as dropped).
     #[arg(long, default_value = "credit:64", hide = true)]
@@ -128,6 +150,49 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         delimiter: a.delimiter,
         time_back: a.time_back,
     };
+    // The outputs back to the rig, before the input opens: a bad map file or a busy port is
+    // refused before anything is streamed.
+    let mut wits_out = match &a.wits_out {
+        Some(spec) => {
+            let record = match &a.wits_out_map {
+                Some(p) => EstimateRecord::load(p)?,
+                None => EstimateRecord::default_for(a.wits_units),
+            };
+            let units = match &a.wits_out_map {
+                Some(p) => format!("item map {}", p.display()),
+                None => format!("record 80, --wits-units {}", a.wits_units.name()),
+            };
+            eprintln!(
+                "{}; every {:.3} s of rig time",
+                record.describe(&units),
+                1.0 / a.wits_out_hz
+            );
+            Some(Wits0Out::start(spec.clone(), record, a.wits_out_hz)?)
+        }
+        None => {
+            anyhow::ensure!(
+                a.wits_out_map.is_none(),
+                "--wits-out-map needs --wits-out (where to send the record)"
+            );
+            None
+        }
+    };
+    let mut view = match &a.view {
+        Some(addr) => {
+            let v = LiveView::start(addr)?;
+            eprintln!("live view: http://{}/", v.addr());
+            Some(v)
+        }
+        None => None,
+    };
+    let mut extra = |m: &drilltwin_shared::wire::EstimateMsg| {
+        if let Some(w) = wits_out.as_mut() {
+            w.note(m);
+        }
+        if let Some(v) = view.as_mut() {
+            v.note(m);
+        }
+    };
     let mut src = source::open(&a.input, a.pace, a.rate_hz, link, &file)?;
     let opts = SessionOptions {
         instance: a.instance,
@@ -144,12 +209,19 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         Some(spec) => {
             eprintln!("injecting faults: {spec:?}");
             let mut faulty = FaultySource::new(src, spec);
-            let mut s = session::run(&opts, &mut faulty, &mut |_| {}, stop)?;
+            let mut s = session::run(&opts, &mut faulty, &mut extra, stop)?;
             s.faults = Some(faulty.fault_stats());
             s
         }
-        None => session::run(&opts, src.as_mut(), &mut |_| {}, stop)?,
+        None => session::run(&opts, src.as_mut(), &mut extra, stop)?,
     };
+    if let Some(v) = view.take() {
+        v.stop();
+    }
+    if let Some(w) = wits_out.take() {
+        let spec = w.spec().clone();
+        eprintln!("{}", w.finish().line(&spec));
+    }
     eprintln!("{}", s.accounting());
     for line in &s.input_report {
         eprintln!("{line}");

@@ -2,7 +2,7 @@
 //! pumps (names from `drilltwin_shared::wire::OperatingState`), bit rpm, stick state,
 //! severity, the kernel's link state and the health bits seen since the last line (the rig
 //! channels' holds and contradictions among them and the drives' missing input or limit,
-//! [`super::states::RIG_HEALTH`]), and, when
+//! [`super::states::RIG_HEALTH`]; the one list: [`flag_names`]), and, when
 //! the estimator is out of reach, what [`super::reach`] says of it ("estimator out of reach:
 //! torque +15.0 kN·m above model, open loop"), throttled to every 250 ms on a terminal
 //! (rewritten in place) and every 5 s otherwise (one line each).
@@ -12,6 +12,27 @@ use std::time::{Duration, Instant};
 use drilltwin_shared::Health;
 use drilltwin_shared::units::rad_s_to_rpm;
 use drilltwin_shared::wire::EstimateMsg;
+
+/// The kernel's own health bits a person must see, with their names (live line, live view),
+/// before the rig-channel and drive bits of [`super::states::RIG_HEALTH`].
+pub const KERNEL_HEALTH: [(u32, &str); 5] = [
+    (Health::NOT_CONVERGED, "unconverged"),
+    (Health::STATE_RECOVERED, "recovered"),
+    (Health::INPUT_REJECTED, "input-rejected"),
+    (Health::HELD_SPEED, "held-speed"),
+    // the severity shown is over a window that is still filling (start, recovery)
+    (Health::SEVERITY_WINDOW_FILLING, "severity-filling"),
+];
+
+/// The names of the flags set in `health`, in table order: [`KERNEL_HEALTH`], then
+/// [`super::states::RIG_HEALTH`] (the one list the live line and the live view show).
+pub fn flag_names(health: u32) -> impl Iterator<Item = &'static str> {
+    KERNEL_HEALTH
+        .into_iter()
+        .chain(super::states::RIG_HEALTH)
+        .filter(move |(bit, _)| health & bit != 0)
+        .map(|(_, name)| name)
+}
 
 /// The throttled status line.
 #[derive(Debug)]
@@ -69,23 +90,9 @@ impl LiveLine {
             };
         let est = &e.estimate;
         let mut health = String::new();
-        for (bit, name) in [
-            (Health::NOT_CONVERGED, " unconverged"),
-            (Health::STATE_RECOVERED, " recovered"),
-            (Health::INPUT_REJECTED, " input-rejected"),
-            (Health::HELD_SPEED, " held-speed"),
-            // the severity shown is over a window that is still filling (start, recovery)
-            (Health::SEVERITY_WINDOW_FILLING, " severity-filling"),
-        ] {
-            if self.health & bit != 0 {
-                health.push_str(name);
-            }
-        }
-        for (bit, name) in super::states::RIG_HEALTH {
-            if self.health & bit != 0 {
-                health.push(' ');
-                health.push_str(name);
-            }
+        for name in flag_names(self.health) {
+            health.push(' ');
+            health.push_str(name);
         }
         let mut text = format!(
             "t {:8.2} s | {} | bit {:6.1} rpm | {} | severity {:5.2} | kernel {}{} | est {}",

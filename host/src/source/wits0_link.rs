@@ -11,7 +11,8 @@
 //! [`describe_items`] is the one line printed at start and at every connect.
 //!
 //! # Reconnect
-//! A `tcp://` link that cannot be opened (refused, unreachable) or that drops is retried with
+//! The one reconnect logic of both WITS0 directions, [`crate::tcp_link::Reconnector`]: a
+//! `tcp://` link that cannot be opened (refused, unreachable) or that drops is retried with
 //! a bounded, doubling back-off ([`Wits0Link::backoff_initial`] 0.5 s → [`Wits0Link::backoff_max`]
 //! 10 s, reset after a connection that delivered a frame); every attempt is printed. A
 //! `listen://` source keeps listening after a client leaves and reads the next one. Neither
@@ -33,7 +34,7 @@
 //! ends the keep-alive (the read side reports the broken link); stdin has no return channel.
 
 use std::io::Read;
-use std::net::{TcpListener, TcpStream};
+use std::net::TcpStream;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, TryRecvError, sync_channel};
 use std::sync::{Arc, Mutex};
@@ -45,6 +46,7 @@ use drilltwin_shared::SurfaceSample;
 use super::{CountedSource, LinkStats, Pull, SampleSource, SourceSpec, SourceStats, TimeGate};
 use crate::ingest::wits0::{ItemMap, Wits0Config, Wits0Reader};
 use crate::ingest::{Channel, invalid_sample};
+use crate::tcp_link::{Poll, Reconnector};
 
 /// The Pason handshake / keep-alive frame.
 pub const KEEPALIVE_FRAME: &[u8] = b"&&\r\n0111-9999\r\n!!\r\n";
@@ -238,8 +240,8 @@ impl CountedSource for Wits0Source {
 /// Where the reader thread gets its connections.
 enum Feed {
     Stdin,
-    Tcp(String),
-    Listen(TcpListener),
+    /// `tcp://` or `listen://`: the one reconnect logic ([`crate::tcp_link`]).
+    Net(Reconnector),
 }
 
 /// Sleep `d`, waking early if `done` is set. Returns false if it was.
@@ -253,39 +255,6 @@ fn sleep_unless(d: Duration, done: &AtomicBool) -> bool {
         std::thread::sleep((until - now).min(Duration::from_millis(50)));
     }
     false
-}
-
-/// Connect to `addr` (resolved each attempt; 5 s connect timeout per address).
-fn connect(addr: &str) -> std::io::Result<TcpStream> {
-    use std::net::ToSocketAddrs;
-    let mut last = None;
-    for a in addr.to_socket_addrs()? {
-        match TcpStream::connect_timeout(&a, Duration::from_secs(5)) {
-            Ok(s) => return Ok(s),
-            Err(e) => last = Some(e),
-        }
-    }
-    Err(last.unwrap_or_else(|| std::io::Error::other(format!("{addr} resolves to no address"))))
-}
-
-/// Accept the next client, polling `done` every 50 ms. `None` once `done` is set.
-fn accept(l: &TcpListener, done: &AtomicBool) -> Option<std::io::Result<TcpStream>> {
-    if let Err(e) = l.set_nonblocking(true) {
-        return Some(Err(e));
-    }
-    while !done.load(Ordering::Relaxed) {
-        match l.accept() {
-            Ok((s, peer)) => {
-                eprintln!("WITS0 client {peer} connected");
-                return Some(s.set_nonblocking(false).map(|()| s));
-            }
-            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                std::thread::sleep(Duration::from_millis(50));
-            }
-            Err(e) => return Some(Err(e)),
-        }
-    }
-    None
 }
 
 /// What a WITS0 session (`input`) should be warned about at start, once: a stdin replay without
@@ -331,17 +300,25 @@ pub fn wits0_source(
     rate_hz: Option<f64>,
     link: Wits0Link,
 ) -> anyhow::Result<Wits0Source> {
-    let feed = match spec {
+    let name = spec.to_string();
+    let label = format!("WITS0 {name}");
+    let mut feed = match spec {
         SourceSpec::Wits0Stdin => Feed::Stdin,
-        SourceSpec::Wits0Tcp(addr) => Feed::Tcp(addr.clone()),
+        SourceSpec::Wits0Tcp(addr) => Feed::Net(Reconnector::connect(
+            &label,
+            addr,
+            link.backoff_initial,
+            link.backoff_max,
+        )),
         SourceSpec::Wits0Listen(addr) => {
-            let l = TcpListener::bind(addr).with_context(|| format!("cannot listen on {addr}"))?;
-            eprintln!("waiting for a WITS0 client on {}", l.local_addr()?);
-            Feed::Listen(l)
+            let rc = Reconnector::listen(&label, addr, link.backoff_initial, link.backoff_max)?;
+            if let Some(a) = rc.local_addr() {
+                eprintln!("waiting for a WITS0 client on {a}");
+            }
+            Feed::Net(rc)
         }
         SourceSpec::Csv(_) => anyhow::bail!("not a WITS0 source"),
     };
-    let name = spec.to_string();
     let cfg = Wits0Config {
         items: link.units.item_map(),
         ..Wits0Config::default()
@@ -359,76 +336,38 @@ pub fn wits0_source(
         .spawn(move || {
             let t0 = Instant::now();
             let mut k = 0u64;
-            let mut backoff = link.backoff_initial;
-            let mut attempt = 0u64;
-            // When the link went down (or the first attempt failed), for the gap.
-            let mut down_since: Option<Instant> = None;
+            let publish = |rc: &Reconnector| {
+                if let Ok(mut g) = sh.lock() {
+                    g.link = rc.stats();
+                }
+            };
             loop {
-                let stream: Box<dyn Read + Send> = match &feed {
+                let stream: Box<dyn Read + Send> = match &mut feed {
                     Feed::Stdin => Box::new(std::io::stdin()),
-                    Feed::Tcp(addr) => match connect(addr) {
-                        Ok(s) => {
-                            eprintln!("WITS0 connected to {addr}");
-                            match start_keepalive(&s, link) {
-                                Ok(ka) => Box::new(KeepaliveStream { s, ka }),
-                                Err(e) => {
-                                    log::warn!("{e:#}");
-                                    Box::new(KeepaliveStream { s, ka: None })
+                    Feed::Net(rc) => {
+                        let s = loop {
+                            let p = rc.poll();
+                            publish(rc);
+                            match p {
+                                Poll::Up(s) => break Some(s),
+                                Poll::Wait(d) => {
+                                    if !sleep_unless(d, &dn) {
+                                        break None;
+                                    }
                                 }
                             }
-                        }
-                        Err(e) => {
-                            attempt += 1;
-                            down_since.get_or_insert_with(Instant::now);
-                            if let Ok(mut g) = sh.lock() {
-                                g.link.connect_failures += 1;
-                            }
-                            eprintln!(
-                                "WITS0 {name}: cannot connect ({e}); attempt {attempt}, retrying in {:.1} s",
-                                backoff.as_secs_f64()
-                            );
-                            if !sleep_unless(backoff, &dn) {
-                                break;
-                            }
-                            backoff = (backoff * 2).min(link.backoff_max);
-                            continue;
-                        }
-                    },
-                    Feed::Listen(l) => match accept(l, &dn) {
-                        None => break,
-                        Some(Ok(s)) => match start_keepalive(&s, link) {
+                        };
+                        let Some(s) = s else { break };
+                        eprintln!("{units_line}");
+                        match start_keepalive(&s, link) {
                             Ok(ka) => Box::new(KeepaliveStream { s, ka }),
                             Err(e) => {
                                 log::warn!("{e:#}");
                                 Box::new(KeepaliveStream { s, ka: None })
                             }
-                        },
-                        Some(Err(e)) => {
-                            eprintln!("WITS0 {name}: accept failed ({e}); retrying in {:.1} s", backoff.as_secs_f64());
-                            if !sleep_unless(backoff, &dn) {
-                                break;
-                            }
-                            continue;
                         }
-                    },
+                    }
                 };
-                if !matches!(feed, Feed::Stdin) {
-                    eprintln!("{units_line}");
-                    let gap = down_since.take().map(|d| d.elapsed());
-                    if let Ok(mut g) = sh.lock() {
-                        g.link.connects += 1;
-                        if let Some(gap) = gap {
-                            g.link.down_ms += u64::try_from(gap.as_millis()).unwrap_or(u64::MAX);
-                        }
-                    }
-                    if let Some(gap) = gap {
-                        eprintln!(
-                            "WITS0 {name}: link back after {:.1} s down ({attempt} failed attempts)",
-                            gap.as_secs_f64()
-                        );
-                    }
-                    attempt = 0;
-                }
                 // Every connection starts from an invalid state and a fresh parser.
                 let mut r = Wits0Reader::new(stream, cfg.clone());
                 let mut held = invalid_sample(0, 0.0, 0.0);
@@ -463,34 +402,18 @@ pub fn wits0_source(
                     g.rejected_parse += malformed;
                 }
                 drop(r);
-                if receiver_gone || dn.load(Ordering::Relaxed) || matches!(feed, Feed::Stdin) {
-                    if matches!(feed, Feed::Stdin) && end != "end of input" {
-                        log::warn!("WITS0 input ends: {end}");
-                    }
-                    break;
-                }
-                if frames > 0 {
-                    backoff = link.backoff_initial;
-                }
-                down_since = Some(Instant::now());
-                if let Ok(mut g) = sh.lock() {
-                    g.link.losses += 1;
-                }
-                match &feed {
-                    Feed::Listen(_) => eprintln!(
-                        "WITS0 {name}: client left after {frames} frames ({end}); waiting for the next client"
-                    ),
-                    _ => {
-                        eprintln!(
-                            "WITS0 {name}: link lost after {frames} frames ({end}); reconnecting in {:.1} s",
-                            backoff.as_secs_f64()
-                        );
-                        if !sleep_unless(backoff, &dn) {
-                            break;
+                let rc = match &mut feed {
+                    Feed::Net(rc) if !receiver_gone && !dn.load(Ordering::Relaxed) => rc,
+                    Feed::Net(_) => break,
+                    Feed::Stdin => {
+                        if end != "end of input" {
+                            log::warn!("WITS0 input ends: {end}");
                         }
-                        backoff = (backoff * 2).min(link.backoff_max);
+                        break;
                     }
-                }
+                };
+                rc.lost(frames, &end);
+                publish(rc);
             }
         })
         .context("cannot start the WITS0 reader thread")?;
@@ -526,6 +449,7 @@ impl Drop for KeepaliveStream {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::net::TcpListener;
 
     /// A local "EDR": accepts the host's connection, records what the host writes, and sends
     /// WITS0 frames only after the first handshake arrived (as a Pason EDR does).

@@ -62,7 +62,15 @@ pub struct Wits0Config {
     pub max_frame_lines: usize,
     /// How many recent diagnostics to keep.
     pub max_diagnostics: usize,
+    /// Item codes kept raw, in the feed's own unit, in [`Frame::captured`] (slot `i` for
+    /// `capture[i]`; at most [`MAX_CAPTURED`], the rest are unmapped): items that feed no
+    /// surface channel, e.g. a record of the twin's estimates read back
+    /// (`output/wits0_record.rs`). A code also in [`Self::items`] feeds its channel only.
+    pub capture: Vec<u16>,
 }
+
+/// Most item codes a parser keeps raw ([`Wits0Config::capture`]).
+pub const MAX_CAPTURED: usize = 16;
 
 impl Default for Wits0Config {
     fn default() -> Self {
@@ -73,6 +81,7 @@ impl Default for Wits0Config {
             max_line_len: 256,
             max_frame_lines: 512,
             max_diagnostics: 64,
+            capture: Vec::new(),
         }
     }
 }
@@ -170,10 +179,10 @@ pub struct Wits0Stats {
     pub lines_header: u64,
     /// `&&` / `!!` lines that opened / closed a frame.
     pub lines_delimiter: u64,
-    /// Data lines of a mapped item whose number was used (in emitted frames).
+    /// Data lines of a mapped (or captured) item whose number was used (in emitted frames).
     pub items_mapped: u64,
-    /// Data lines of a mapped item with a null sentinel, channel marked invalid (in emitted
-    /// frames).
+    /// Data lines of a mapped (or captured) item with a null sentinel, channel marked invalid
+    /// (in emitted frames).
     pub values_null: u64,
     /// Data lines of an unmapped item, ignored (in emitted frames).
     pub items_unmapped: u64,

@@ -6,7 +6,7 @@ use std::collections::VecDeque;
 
 use drilltwin_shared::SurfaceSample;
 
-use super::super::{ChannelUpdate, clip, push_bounded};
+use super::super::{ChannelUpdate, ChannelValue, clip, push_bounded};
 
 use super::*;
 
@@ -27,6 +27,8 @@ pub struct Frame {
     pub items_unmapped: u32,
     /// Malformed lines inside this frame (their channels are marked invalid).
     pub bad_lines: u32,
+    /// The [`Wits0Config::capture`] items, raw (the feed's unit): slot `i` is `capture[i]`.
+    pub captured: [ChannelValue; MAX_CAPTURED],
 }
 
 impl Frame {
@@ -244,6 +246,7 @@ impl Wits0Parser {
                     nulls: 0,
                     items_unmapped: 0,
                     bad_lines: 0,
+                    captured: [ChannelValue::Absent; MAX_CAPTURED],
                 },
             });
             return;
@@ -316,14 +319,31 @@ impl Wits0Parser {
                 return;
             }
         };
-        let Some(&m) = self.cfg.items.get(code) else {
-            open.frame.items_unmapped += 1;
-            return;
+        // Where the value goes: a channel (SI), or a capture slot (raw).
+        let target = match self.cfg.items.get(code) {
+            Some(&m) => Ok(m),
+            None => match self
+                .cfg
+                .capture
+                .iter()
+                .take(MAX_CAPTURED)
+                .position(|&c| c == code)
+            {
+                Some(slot) => Err(slot),
+                None => {
+                    open.frame.items_unmapped += 1;
+                    return;
+                }
+            },
+        };
+        let set_null = |f: &mut Frame| match target {
+            Ok(m) => f.update.set_null(m.channel),
+            Err(slot) => f.captured[slot] = ChannelValue::Null,
         };
         let value = text[4..].trim_ascii();
         if value.is_empty() {
             open.frame.bad_lines += 1;
-            open.frame.update.set_null(m.channel);
+            set_null(&mut open.frame);
             self.stats.lines_empty_value += 1;
             self.report(Wits0Error::EmptyValue {
                 line: line_no,
@@ -337,7 +357,7 @@ impl Wits0Parser {
             .filter(|v| v.is_finite());
         let Some(raw) = parsed else {
             open.frame.bad_lines += 1;
-            open.frame.update.set_null(m.channel);
+            set_null(&mut open.frame);
             self.stats.lines_non_numeric += 1;
             let value = clip(&String::from_utf8_lossy(value), QUOTE_MAX);
             self.report(Wits0Error::NonNumeric {
@@ -354,10 +374,13 @@ impl Wits0Parser {
             .any(|&n| (raw - n).abs() <= 1e-9 * n.abs().max(1.0))
         {
             open.frame.nulls += 1;
-            open.frame.update.set_null(m.channel);
+            set_null(&mut open.frame);
             return;
         }
         open.frame.items_mapped += 1;
-        open.frame.update.set(m.channel, m.unit.to_si(raw));
+        match target {
+            Ok(m) => open.frame.update.set(m.channel, m.unit.to_si(raw)),
+            Err(slot) => open.frame.captured[slot] = ChannelValue::Value(raw),
+        }
     }
 }
