@@ -8,7 +8,9 @@
 //! instance, one host per kernel, a clean /dev/shm ([`instance_cli`]); what `run`'s truth is
 //! ([`run_cli`]); completions, `--version`, `--help` examples, `-v`/`-q` ([`cli_docs`]); the
 //! estimator out of reach on the live line and in the summary ([`estimator_reach`]); WITS0
-//! as rigs run it: units, reconnect, next client, replay and tool warnings ([`wits0_rig`]).
+//! as rigs run it: units, reconnect, next client, replay and tool warnings ([`wits0_rig`]);
+//! the estimates back to the rig: a WITS0 client reading them back, the live view in a headless
+//! browser ([`rig_out`]).
 //! One test binary; each file is a module.
 
 #[path = "../procs/mod.rs"]
@@ -22,6 +24,7 @@ mod live_faults;
 mod live_processes;
 mod live_tools;
 mod replay_cli;
+mod rig_out;
 mod run_cli;
 mod simulate_cli;
 mod tnd_cli;

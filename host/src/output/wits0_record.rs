@@ -1,7 +1,7 @@
 //! The twin's estimates as a WITS0 record for the rig's EDR (`host --wits-out`), as third-party
 //! soft sensors feed an EDR's displays: which estimate goes to which item, in which unit and
 //! with how many decimals ([`EstimateRecord`]), the default table ([`DEFAULT_ITEMS`], the one
-//! list, printed in the README through `drilltwin host --help`'s pointer to it), an item-map
+//! list; the README's copy is generated from it, [`default_items_markdown`], and checked), an item-map
 //! file (`--wits-out-map FILE`, TOML), the frame text, and reading a frame back
 //! ([`EstimateRecord::decode`], with the crate's own WITS0 parser).
 //!
@@ -116,6 +116,34 @@ pub const DEFAULT_ITEMS: [DefaultItem; 7] = [
         what: "estimate quality: 0 backed, 1 degraded, 2 out of reach, 3 not backed",
     },
 ];
+
+/// [`DEFAULT_ITEMS`] as a markdown table (the README's copy is checked against it).
+pub fn default_items_markdown() -> String {
+    let mut t = String::from(
+        "| item | estimate field | metric | fps | decimals | what |\n|---|---|---|---|---:|---|\n",
+    );
+    for d in DEFAULT_ITEMS {
+        let unit = |u: &str| {
+            if u.is_empty() {
+                "—".to_string()
+            } else {
+                u.to_string()
+            }
+        };
+        // Writing to a String cannot fail.
+        let _ = writeln!(
+            t,
+            "| {:04} | `{}` | {} | {} | {} | {} |",
+            d.code,
+            d.field,
+            unit(d.metric),
+            unit(d.fps),
+            d.decimals,
+            d.what
+        );
+    }
+    t
+}
 
 /// What an item sends.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -378,6 +406,17 @@ mod tests {
             estimator: drilltwin_shared::wire::EstimatorFlags::ENABLED,
             ..Estimate::default()
         }
+    }
+
+    /// The README's table of the default items is this table (generated from it, not copied).
+    #[test]
+    fn the_readme_shows_the_default_table() {
+        let readme = std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../README.md"),
+        )
+        .unwrap();
+        let t = default_items_markdown();
+        assert!(readme.contains(&t), "README.md should contain:\n{t}");
     }
 
     /// Every default item resolves, in both unit systems, and none is in record 01.
