@@ -270,7 +270,7 @@ impl EstimateRecord {
              (the host's WITS0 input); use a custom record, 80–99 (default {DEFAULT_RECORD})"
         );
         anyhow::ensure!(
-            code % 100 != 0,
+            !code.is_multiple_of(100),
             "{field}: item {code:04}: item numbers run 01–99"
         );
         if let Some(other) = self.items.iter().find(|i| i.code == code) {

@@ -8,8 +8,10 @@
 //!
 //! Robustness rules:
 //! * Item codes are mapped to channels with units by an [`ItemMap`] (default
-//!   [`ItemMap::record01_metric`]); values are converted to SI once, here. Unmapped items are
-//!   counted and ignored (their values may be text, e.g. a well name).
+//!   [`ItemMap::record01_metric`]); values are converted to SI once, here. Items listed in
+//!   [`Wits0Config::capture`] are kept raw in [`Frame::captured`] (the estimates' record read
+//!   back, `output/wits0_record.rs`). Other items are counted and ignored (their values may be
+//!   text, e.g. a well name).
 //! * A configurable null sentinel (default `-9999`, `-999.25`) marks the channel invalid — never
 //!   zero. So does an empty or non-numeric value of a mapped item (counted as malformed).
 //! * Malformed input never stops the parser and is never turned into a value: every kind is

@@ -1,6 +1,7 @@
 //! The incremental frame parser ([`Wits0Parser`]): bytes split anywhere → lines → frames
-//! ([`Frame`]: a partial update of the surface channels), every malformed thing counted and
-//! bounded (see the module docs of [`super`]).
+//! ([`Frame`]: a partial update of the surface channels, and the raw values of the
+//! [`Wits0Config::capture`] items), every malformed thing counted and bounded (see the module
+//! docs of [`super`]).
 
 use std::collections::VecDeque;
 
