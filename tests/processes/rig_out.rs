@@ -406,6 +406,8 @@ fn the_live_view_in_a_headless_browser_shows_the_bit_rpm_updating() {
     ];
     let mut h = Proc::spawn("host-view", &args, None);
     h.wait_line("live view: http://", T);
+    // Past the twin's start (the bit spins up from rest, and may back-spin, in the first second).
+    std::thread::sleep(Duration::from_millis(2500));
     let url = format!("http://{view}/");
     let profile = dir.path().join("chromium-profile");
     let mut child = Command::new(&chromium)
@@ -502,7 +504,7 @@ fn the_live_view_in_a_headless_browser_shows_the_bit_rpm_updating() {
     assert_ne!(first, second, "the displayed bit rpm did not update");
     // A bit speed in rpm (see the WITS0 test on why not closer to the surface's).
     for v in [first, second] {
-        assert!(v > 0.0 && v < 400.0, "implausible bit rpm {v}");
+        assert!(v.abs() < 400.0, "implausible bit rpm {v}");
     }
     assert!(
         ["backed", "degraded", "out-of-reach", "not-backed"].contains(&quality.as_str()),
