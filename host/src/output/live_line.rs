@@ -13,15 +13,16 @@ use drilltwin_shared::Health;
 use drilltwin_shared::units::rad_s_to_rpm;
 use drilltwin_shared::wire::EstimateMsg;
 
-/// The kernel's own health bits a person must see, with their names (live line, live view),
-/// before the rig-channel and drive bits of [`super::states::RIG_HEALTH`].
-pub const KERNEL_HEALTH: [(u32, &str); 5] = [
-    (Health::NOT_CONVERGED, "unconverged"),
-    (Health::STATE_RECOVERED, "recovered"),
-    (Health::INPUT_REJECTED, "input-rejected"),
-    (Health::HELD_SPEED, "held-speed"),
-    // the severity shown is over a window that is still filling (start, recovery)
-    (Health::SEVERITY_WINDOW_FILLING, "severity-filling"),
+/// The kernel's own health bits a person must see (live line, live view; the severity shown is
+/// over a window that is still filling at the start and after a recovery), before the
+/// rig-channel and drive bits of [`super::states::RIG_HEALTH`]. Names from the one table,
+/// [`Health::NAMES`].
+pub const KERNEL_HEALTH: [u32; 5] = [
+    Health::NOT_CONVERGED,
+    Health::STATE_RECOVERED,
+    Health::INPUT_REJECTED,
+    Health::HELD_SPEED,
+    Health::SEVERITY_WINDOW_FILLING,
 ];
 
 /// The names of the flags set in `health`, in table order: [`KERNEL_HEALTH`], then
@@ -30,8 +31,8 @@ pub fn flag_names(health: u32) -> impl Iterator<Item = &'static str> {
     KERNEL_HEALTH
         .into_iter()
         .chain(super::states::RIG_HEALTH)
-        .filter(move |(bit, _)| health & bit != 0)
-        .map(|(_, name)| name)
+        .filter(move |bit| health & bit != 0)
+        .map(Health::name)
 }
 
 /// The throttled status line.

@@ -11,6 +11,7 @@
 
 pub mod columns;
 pub mod csv;
+pub mod flags;
 pub mod live_line;
 pub mod live_view;
 pub mod quality;

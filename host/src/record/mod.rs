@@ -49,7 +49,7 @@ mod reader;
 pub mod replay;
 mod writer;
 
-pub use export::{ExportSummary, export, export_csv};
+pub use export::{ExportSummary, INPUT_EXTRA_COLUMNS, export, export_csv, export_inputs_csv};
 pub use reader::{EstimateKey, RecordReader, Recording, read};
 pub use writer::{FlushPolicy, RecordWriter, Recorder};
 
@@ -64,10 +64,14 @@ pub const MAGIC: [u8; 8] = *b"DTWINREC";
 /// comparison; 6 = input records of `SurfaceSample` v2 (block position, hole depth, speed
 /// set-point, standpipe pressure) and a config with the WOB feed (`operation.wob_feed_*`); 7 =
 /// estimate records with the operating state and pumps codes, the top-drive and the motor fields
-/// (`Estimate` v3) and a config with `[rig]`, `tool.min_flow_l_min`, `[top_drive]` and `[motor]`.
-pub const FORMAT_VERSION: u16 = 7;
+/// (`Estimate` v3) and a config with `[rig]`, `tool.min_flow_l_min`, `[top_drive]` and `[motor]`;
+/// 8 = estimate records with the identified bit-law parameters, μ_w and the break-away
+/// innovation (`Estimate` v4), a config with the identification keys of `[estimator]`,
+/// `contact.friction_law`, the re-mesh keys of `[rig]` and `rig.correct_stretch`, and the
+/// events [`EV_TIME_ORIGIN`] / [`EV_TIME_OFFSET`].
+pub const FORMAT_VERSION: u16 = 8;
 /// The oldest format whose header layout this build still parses: 1 (no runner options).
-/// Versions 1 to 6 parse but are refused ([`RecordError::UnsupportedVersion`]): their records
+/// Versions 1 to 7 parse but are refused ([`RecordError::UnsupportedVersion`]): their records
 /// and config blobs are postcard of the older `Estimate` / `Config` layouts, which this build
 /// cannot decode. Re-run them with the build that wrote them (`Header::tool_version`).
 pub const FORMAT_VERSION_V1: u16 = 1;
@@ -87,6 +91,14 @@ pub const EV_ESTIMATE_GAP: u32 = 3;
 /// Recorded event: the kernel that serves the session after a reconnect runs with other runner
 /// options than the header's (the estimates after it follow those).
 pub const EV_RUNNER_CHANGED: u32 = 4;
+/// Recorded event: the input's time origin, the date-time of its first sample (`t_s` = Unix
+/// time of it, s; the estimates' `input_time_s` count from it). Written once, when an input
+/// with date-time stamps (an ISO time column) gives its first sample; followed by
+/// [`EV_TIME_OFFSET`]. `export --csv` echoes the estimates' absolute time from it.
+pub const EV_TIME_ORIGIN: u32 = 5;
+/// Recorded event: the UTC offset the input's date-times were written in (`t_s` = offset, s),
+/// right after [`EV_TIME_ORIGIN`].
+pub const EV_TIME_OFFSET: u32 = 6;
 
 /// The tool version written into recordings.
 pub fn tool_version() -> String {

@@ -1,6 +1,10 @@
 //! Validated configuration → immutable SI model: section properties on the mesh (MODEL.md §1.2,
 //! §9.3; a section's `linear_mass_kg_m` replaces the body's ρA in its mass and weight), buoyed
-//! weight (§1.3), fluid damping coefficients (§1.5), contact walls (§6), probes.
+//! weight (§1.3), fluid damping coefficients (§1.5), contact walls (§6), probes, and the string
+//! placed in the surveyed well ([`placement`]: inclination, curvature, TVD and the hole section
+//! per node; issue 13 item 2). A wall's clearance and μ_w come from the hole section at the
+//! node's depth when the configuration lists `[[well.hole]]` sections, else from the string
+//! section's hole as before.
 //!
 //! Configuration units are converted here, through `drilltwin_shared::units`, and in two
 //! parameter constructors: [`crate::loads::tool::Pulses::from_config`] (called from here) and
@@ -16,7 +20,7 @@
 use core::f64::consts::PI;
 
 use drilltwin_shared::config::{
-    BitAxial, BitLawKind, Config, ConfigError, ContactLaw, MassModel, SectionKind,
+    BitAxial, BitLawKind, Config, ConfigError, ContactLaw, FrictionLaw, MassModel, SectionKind,
 };
 use drilltwin_shared::units::{
     G_CM3, G_STANDARD, GPA, MPA, kn_to_n, knm_to_nm, mm_to_m, rpm_to_rad_s,
@@ -29,8 +33,10 @@ use crate::loads::tool::Pulses;
 
 pub mod element;
 pub mod mesh;
+pub mod placement;
 
 use mesh::Mesh;
+use placement::Placement;
 
 /// Per-element section properties, SI.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -72,6 +78,8 @@ pub struct Model<const N: usize> {
     pub depth: [f64; N],
     /// Contact wall at each node (`None`: not a contact node, i.e. the bit).
     pub wall: [Option<Wall>; N],
+    /// The string in the surveyed well (`None`: no survey, the vertical hole of the paper).
+    pub placement: Option<Placement<N>>,
     /// Mass consistent (true) or lumped.
     pub consistent: bool,
     /// Bit law.
@@ -109,6 +117,9 @@ pub struct Model<const N: usize> {
     pub wob: f64,
     /// Input plausibility limits (speed rad/s, WOB N, torque N·m, hook load N).
     pub limits: [f64; 4],
+    /// The elements per section ([`mesh`]): fixed from construction on, a re-mesh of the
+    /// string to a new length keeps it (`twin/remesh.rs`).
+    pub mesh: Mesh,
 }
 
 /// Annulus added-mass coefficient C_m = (D_h² + D²)/(D_h² − D²) (MODEL.md §1.2).
@@ -119,6 +130,14 @@ fn added_mass_coefficient(hole: f64, od: f64) -> f64 {
 impl<const N: usize> Model<N> {
     /// Build the model from a configuration; validates it first.
     pub fn new(cfg: &Config) -> Result<Self, ConfigError> {
+        Self::build(cfg, None)
+    }
+
+    /// Build the model from a configuration on a given distribution of the elements over the
+    /// sections (a re-mesh keeps the construction's, so that only element lengths change),
+    /// or, with `None`, the mesher's ([`Mesh::build`]). Validates the configuration first; a
+    /// mesh that does not fit its sections is refused like too few elements.
+    pub fn build(cfg: &Config, fixed: Option<Mesh>) -> Result<Self, ConfigError> {
         cfg.validate()?;
         if cfg.sim.elements as usize != N {
             return Err(ConfigError::ElementsMismatch {
@@ -127,11 +146,15 @@ impl<const N: usize> Model<N> {
             });
         }
         let secs = &cfg.string.sections;
-        let mesh =
-            Mesh::build(secs, N, cfg.string.bha_refinement).ok_or(ConfigError::TooFewElements {
-                elements: cfg.sim.elements,
-                sections: secs.len(),
-            })?;
+        let too_few = ConfigError::TooFewElements {
+            elements: cfg.sim.elements,
+            sections: secs.len(),
+        };
+        let mesh = match fixed {
+            Some(m) if m.fits(secs.len(), N) => m,
+            Some(_) => return Err(too_few),
+            None => Mesh::build(secs, N, cfg.string.bha_refinement).ok_or(too_few)?,
+        };
 
         let e_mod = cfg.material.youngs_modulus_gpa * GPA;
         let g_mod = e_mod / (2.0 * (1.0 + cfg.material.poisson_ratio));
@@ -212,9 +235,31 @@ impl<const N: usize> Model<N> {
                     damping: cfg.contact.damping_n_s_m,
                     friction: cfg.contact.friction,
                     reg_speed: cfg.contact.friction_reg_speed_m_s,
+                    friction_nominal: cfg.contact.friction,
+                    sliding: cfg.contact.friction_law == FrictionLaw::Sliding,
                 });
             }
         }
+
+        // The surveyed well at the nodes; with listed hole sections the wall follows them.
+        let surveyed = !cfg.well.survey.is_empty();
+        let placement = if surveyed || !cfg.well.hole.is_empty() {
+            let well = crate::well::Well::from_config(cfg)?;
+            let (placement, pts) = Placement::sample(&well, &depth);
+            if !cfg.well.hole.is_empty() {
+                for (e, w) in wall.iter_mut().enumerate() {
+                    if let Some(w) = w {
+                        let contact_d = 2.0 * w.radius;
+                        w.clearance = (pts[e].hole.diameter - contact_d) / 2.0;
+                        w.friction = pts[e].hole.friction;
+                        w.friction_nominal = pts[e].hole.friction;
+                    }
+                }
+            }
+            surveyed.then_some(placement)
+        } else {
+            None
+        };
 
         // Probes: the node at the top of a section is the lower node of the element above it.
         let top_node_of = |s: usize| mesh.first_element(s).checked_sub(1);
@@ -251,13 +296,14 @@ impl<const N: usize> Model<N> {
                 zeta: d.zeta,
                 contact_max: radius * d.contact_strength_mn_m * MPA,
                 mu_gamma: d.contact_friction,
-                torque_scale: 1.0,
+                torque_energy: d.specific_energy_mpa * MPA,
             }
         });
         Ok(Self {
             elem,
             depth,
             wall,
+            placement,
             consistent: cfg.sim.mass == MassModel::Consistent,
             bit: BitLaw {
                 mu_c: b.mu_c,
@@ -294,6 +340,7 @@ impl<const N: usize> Model<N> {
                 knm_to_nm(cfg.input.max_surface_torque_knm),
                 kn_to_n(cfg.input.max_hook_load_kn),
             ],
+            mesh,
         })
     }
 

@@ -133,7 +133,13 @@ impl Health {
     /// held. One bit for the four: the `Health` bits are shared out (13–18 are the operating
     /// states', 19–20 top drive / motor, 21–22 rig-data checks, 23 bit law).
     pub const HELD_RIG: u32 = 1 << 17;
-    // Bit 18 is reserved for the block-driven top (a non-physical block-position jump).
+    /// The string length the rig gave at the end of a slips period (the sum of bit depth, block
+    /// position and `rig.stick_up_offset_m`) is one the twin cannot re-mesh to: shorter than its
+    /// BHA with a metre per pipe element, longer than `rig.max_string_length_ratio` × the configured
+    /// length, or one the configuration does not validate with. The twin keeps its string;
+    /// set on every step until a slips period ends with a length it takes (kernel
+    /// `twin/remesh.rs`, issue 14 item 3).
+    pub const STRING_LENGTH_REFUSED: u32 = 1 << 18;
 
     /// The contradiction bits: channels that contradict each other (or a channel that
     /// contradicts itself from one step to the next). Not in [`Self::INPUT_MASK`]: each value
@@ -166,6 +172,55 @@ impl Health {
     pub const fn has(self, bit: u32) -> bool {
         self.0 & bit != 0
     }
+
+    /// Every bit's short name, in bit order: the `flags` text column of the estimate CSVs,
+    /// the live line and the session summary name the bits from here; docs/flags.md is
+    /// generated from this list and the bits' doc comments above (the host's `output::flags`
+    /// tests fail when a bit is defined without a name here, or the docs drift).
+    pub const NAMES: [(u32, &'static str); 21] = [
+        (Self::INPUT_REJECTED, "input-rejected"),
+        (Self::NOT_CONVERGED, "not-converged"),
+        (Self::STATE_RECOVERED, "state-recovered"),
+        (Self::HELD_TIME, "held-time"),
+        (Self::HELD_SPEED, "held-speed"),
+        (Self::HELD_WOB, "held-wob"),
+        (Self::HELD_TORQUE, "held-torque"),
+        (Self::HELD_HOOK_LOAD, "held-hook-load"),
+        (Self::HELD_TOOL, "held-tool"),
+        (Self::BIT_OFF_BOTTOM, "bit-off-bottom"),
+        (Self::CONTACT, "contact"),
+        (Self::SEVERITY_WINDOW_FILLING, "severity-window-filling"),
+        (Self::ESTIMATOR_OPEN_LOOP, "estimator-open-loop"),
+        (Self::BIT_BELOW_HOLE, "bit-below-hole"),
+        (Self::HOOK_BELOW_BLOCK, "hook-below-block"),
+        (Self::NEGATIVE_FLOW, "negative-flow"),
+        (Self::DEPTH_JUMP, "depth-jump"),
+        (Self::HELD_RIG, "held-rig"),
+        (Self::STRING_LENGTH_REFUSED, "string-length-refused"),
+        (Self::DRIVE_INPUT_MISSING, "drive-input-missing"),
+        (Self::DRIVE_AT_LIMIT, "drive-at-limit"),
+    ];
+
+    /// The short name of one bit ([`Self::NAMES`]); `"unnamed"` for a bit without one.
+    pub const fn name(bit: u32) -> &'static str {
+        let mut i = 0;
+        while i < Self::NAMES.len() {
+            if Self::NAMES[i].0 == bit {
+                return Self::NAMES[i].1;
+            }
+            i += 1;
+        }
+        "unnamed"
+    }
+
+    /// The names of the bits set, in bit order (an unnamed set bit is left out; the number
+    /// stays in the `health_bits` column).
+    pub fn names(self) -> impl Iterator<Item = &'static str> {
+        Self::NAMES
+            .iter()
+            .filter(move |(bit, _)| self.0 & bit != 0)
+            .map(|(_, name)| *name)
+    }
 }
 
 /// The twin's estimate after one step (SI units).
@@ -173,7 +228,7 @@ impl Health {
 #[cfg_attr(
     feature = "iceoryx2",
     derive(ZeroCopySend),
-    type_name("drilltwin.Estimate.v3")
+    type_name("drilltwin.Estimate.v4")
 )]
 #[repr(C)]
 pub struct Estimate {
@@ -221,7 +276,10 @@ pub struct Estimate {
     pub hook_load_innovation_n: f64,
     /// Top-speed correction δ of the observer (twin top speed − measured surface speed), rad/s.
     pub speed_correction_rad_s: f64,
-    /// Adapted scale on the bit–rock friction coefficients μ_c and μ_s (1 = as configured).
+    /// The bit law's torque at the operating point over the configured law's (1 = as
+    /// configured): the single adapted scale on μ_c and μ_s (or on both torque parts of the
+    /// depth-of-cut law) with `estimator.identify_bit_law = false`, the ratio the identified
+    /// parameters give otherwise (docs/estimation.md "Identification").
     pub friction_scale: f64,
     /// Adapted WOB offset added to the WOB set-point, N.
     pub wob_offset_n: f64,
@@ -241,6 +299,24 @@ pub struct Estimate {
     /// Mud motor: its differential pressure ΔP = T / k_T, Pa (0 without a motor): the standpipe
     /// pressure rises by this over the off-bottom pressure.
     pub motor_differential_pressure_pa: f64,
+    /// The paper law's Coulomb friction μ_c in use (identified online by the estimator,
+    /// docs/estimation.md "Identification"; 0 with the depth-of-cut law).
+    pub bit_coulomb_friction: f64,
+    /// The paper law's static friction μ_s in use (identified from break-away peaks; 0 with the
+    /// depth-of-cut law).
+    pub bit_static_friction: f64,
+    /// The depth-of-cut law's specific energy of the cutting torque ε_T in use, Pa (identified
+    /// from the mean torque; 0 with the paper law).
+    pub bit_torque_energy_pa: f64,
+    /// The depth-of-cut law's wear-flat friction μγ in use (identified from the mean torque; 0
+    /// with the paper law).
+    pub bit_contact_friction: f64,
+    /// The wellbore contact friction μ_w in use (the estimator's wall-friction scale × the
+    /// configured `contact.friction`).
+    pub wall_friction: f64,
+    /// Break-away peak innovation (measured − twin surface-torque peak, less the mean
+    /// innovation) that drives the μ_s identification, N·m (0 while μ_s is not observable).
+    pub breakout_innovation_nm: f64,
     /// Health bits ([`Health`]).
     pub health: Health,
     /// Sweeps (node iteration) or iterations (direct) used this step.
@@ -258,7 +334,7 @@ pub struct Estimate {
 }
 
 /// Number of `f64` fields of [`Estimate`].
-pub const ESTIMATE_F64_FIELDS: usize = 28;
+pub const ESTIMATE_F64_FIELDS: usize = 34;
 /// Number of integer fields of [`Estimate`]: `health`, `sweeps`, `stuck`, `estimator`,
 /// `operating_state`, `pumps`.
 pub const ESTIMATE_INT_FIELDS: usize = 6;
@@ -300,6 +376,12 @@ impl Estimate {
         "motor_speed_rad_s",
         "motor_torque_nm",
         "motor_differential_pressure_pa",
+        "bit_coulomb_friction",
+        "bit_static_friction",
+        "bit_torque_energy_pa",
+        "bit_contact_friction",
+        "wall_friction",
+        "breakout_innovation_nm",
         "health",
         "sweeps",
         "stuck",
@@ -340,6 +422,12 @@ impl Estimate {
             self.motor_speed_rad_s,
             self.motor_torque_nm,
             self.motor_differential_pressure_pa,
+            self.bit_coulomb_friction,
+            self.bit_static_friction,
+            self.bit_torque_energy_pa,
+            self.bit_contact_friction,
+            self.wall_friction,
+            self.breakout_innovation_nm,
         ]
     }
 
@@ -421,6 +509,36 @@ impl EstimatorFlags {
     /// The out-of-reach reason code of the flags `bits` (0 in reach).
     pub const fn reach_reason(bits: u8) -> u8 {
         (bits & Self::REACH_REASON_MASK) >> Self::REACH_REASON_SHIFT
+    }
+
+    /// Every single-bit flag's short name, in bit order (as [`Health::NAMES`]; the reason
+    /// code's names are [`Self::REACH_NAMES`]).
+    pub const NAMES: [(u8, &'static str); 6] = [
+        (Self::ENABLED, "estimator-enabled"),
+        (Self::POOR_QUALITY, "poor-quality"),
+        (Self::TORQUE_UNUSED, "torque-unused"),
+        (Self::HOOK_UNUSED, "hook-unused"),
+        (Self::SATURATED, "correction-saturated"),
+        (Self::OUT_OF_REACH, "out-of-reach"),
+    ];
+
+    /// The reason codes' short names (index: code).
+    pub const REACH_NAMES: [&'static str; 4] = [
+        "in-reach",
+        "torque-above-model",
+        "torque-below-model",
+        "speed-correction-saturated",
+    ];
+
+    /// The names of the flags set in `bits`, in bit order, then the out-of-reach reason
+    /// (`reach-torque-above-model`, …) when there is one.
+    pub fn names(bits: u8) -> impl Iterator<Item = &'static str> {
+        let reason = Self::reach_reason(bits) as usize;
+        Self::NAMES
+            .iter()
+            .filter(move |(bit, _)| bits & bit != 0)
+            .map(|(_, name)| *name)
+            .chain((reason != 0).then(|| Self::REACH_NAMES[reason]))
     }
 }
 
