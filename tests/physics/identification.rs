@@ -13,6 +13,7 @@
 //! * **μ_s apart from μ_c** on a stick–slip case: a truth with μ_s/μ_c = 1.7 against the twin's
 //!   nominal 4; a shared scale keeps the ratio at 4, the break-away peaks move it.
 
+use crate::common::big_stack;
 use drilltwin::host::source::synth::Hidden;
 use drilltwin::host::study::evaluate::{Case, CaseResult, EvalOptions, Law, Mismatch, run_case};
 use drilltwin::shared::Config;
@@ -104,43 +105,46 @@ fn shared_scale() -> Config {
 /// removed — 98 % there: docs/estimation.md reports both.)
 #[test]
 fn identification_reaches_the_other_familys_torque_level() {
-    let dir = tempfile::tempdir().unwrap();
-    let shared_dir = tempfile::tempdir().unwrap();
-    for (i, truth, twin) in [
-        (1, Law::DepthOfCut, Law::Paper),
-        (2, Law::Paper, Law::DepthOfCut),
-    ] {
-        let c = case(i, truth, twin, hidden(0.02, 0.06));
-        let r = run(&identifying(), &c, dir.path());
-        let old = run(&shared_scale(), &c, shared_dir.path());
-        let t_true = dump_mean(dir.path(), &c, "true_bit_torque_knm", CONVERGE_S);
-        let t_est = dump_mean(dir.path(), &c, "est_bit_torque_knm", CONVERGE_S);
-        let p1 = dump_mean(dir.path(), &c, "bit_param1", DURATION_S - 1.0);
-        let p2 = dump_mean(dir.path(), &c, "bit_param2", DURATION_S - 1.0);
-        println!(
-            "case {i} ({truth:?} truth / {twin:?} twin): mean bit torque {t_est:.2} est vs {t_true:.2} true kN·m; \
+    // Twins are large (their config copy included): a thread with room for them.
+    big_stack(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let shared_dir = tempfile::tempdir().unwrap();
+        for (i, truth, twin) in [
+            (1, Law::DepthOfCut, Law::Paper),
+            (2, Law::Paper, Law::DepthOfCut),
+        ] {
+            let c = case(i, truth, twin, hidden(0.02, 0.06));
+            let r = run(&identifying(), &c, dir.path());
+            let old = run(&shared_scale(), &c, shared_dir.path());
+            let t_true = dump_mean(dir.path(), &c, "true_bit_torque_knm", CONVERGE_S);
+            let t_est = dump_mean(dir.path(), &c, "est_bit_torque_knm", CONVERGE_S);
+            let p1 = dump_mean(dir.path(), &c, "bit_param1", DURATION_S - 1.0);
+            let p2 = dump_mean(dir.path(), &c, "bit_param2", DURATION_S - 1.0);
+            println!(
+                "case {i} ({truth:?} truth / {twin:?} twin): mean bit torque {t_est:.2} est vs {t_true:.2} true kN·m; \
              bit torque RMS {:.2} est / {:.2} shared scale / {:.2} open loop kN·m; bit rpm RMS \
              {:.1} / {:.1} / {:.1} %; parameters at {DURATION_S} s {p1:.4}, {p2:.4}; out of reach {:.1} %",
-            r.estimator.bit_torque_rms_knm,
-            old.estimator.bit_torque_rms_knm,
-            r.open_loop.bit_torque_rms_knm,
-            r.estimator.bit_rpm_rms_pct,
-            old.estimator.bit_rpm_rms_pct,
-            r.open_loop.bit_rpm_rms_pct,
-            100.0 * r.estimator.out_of_reach,
-        );
-        let t_ol = dump_mean(dir.path(), &c, "ol_bit_torque_knm", CONVERGE_S);
-        assert!(
-            (t_est - t_true).abs() <= 0.1 * (t_ol - t_true).abs(),
-            "case {i}: {t_est} vs {t_true} kN·m (open loop {t_ol})"
-        );
-        assert!(
-            r.estimator.bit_torque_rms_knm <= 0.5 * old.estimator.bit_torque_rms_knm,
-            "case {i}"
-        );
-        assert!(r.estimator.bit_torque_rms_knm <= r.open_loop.bit_torque_rms_knm);
-        assert!(r.estimator.bit_rpm_rms_pct <= r.open_loop.bit_rpm_rms_pct);
-    }
+                r.estimator.bit_torque_rms_knm,
+                old.estimator.bit_torque_rms_knm,
+                r.open_loop.bit_torque_rms_knm,
+                r.estimator.bit_rpm_rms_pct,
+                old.estimator.bit_rpm_rms_pct,
+                r.open_loop.bit_rpm_rms_pct,
+                100.0 * r.estimator.out_of_reach,
+            );
+            let t_ol = dump_mean(dir.path(), &c, "ol_bit_torque_knm", CONVERGE_S);
+            assert!(
+                (t_est - t_true).abs() <= 0.1 * (t_ol - t_true).abs(),
+                "case {i}: {t_est} vs {t_true} kN·m (open loop {t_ol})"
+            );
+            assert!(
+                r.estimator.bit_torque_rms_knm <= 0.5 * old.estimator.bit_torque_rms_knm,
+                "case {i}"
+            );
+            assert!(r.estimator.bit_torque_rms_knm <= r.open_loop.bit_torque_rms_knm);
+            assert!(r.estimator.bit_rpm_rms_pct <= r.open_loop.bit_rpm_rms_pct);
+        }
+    });
 }
 
 /// On a paper-law truth with μ_c = 0.03, μ_s = 0.05 (μ_s/μ_c = 1.7, stick–slip) the identified
@@ -149,27 +153,30 @@ fn identification_reaches_the_other_familys_torque_level() {
 /// 2.45 at 300 s, μ_c 0.0257, μ_s 0.0630 — a miss of that, reported in docs/estimation.md.)
 #[test]
 fn static_friction_is_identified_apart_from_coulomb() {
-    let dir = tempfile::tempdir().unwrap();
-    let c = case(0, Law::Paper, Law::Paper, hidden(0.03, 0.05));
-    let r = run(&identifying(), &c, dir.path());
-    let mu_c = dump_mean(dir.path(), &c, "bit_param1", DURATION_S - 10.0);
-    let mu_s = dump_mean(dir.path(), &c, "bit_param2", DURATION_S - 10.0);
-    let stuck = dump_mean(dir.path(), &c, "true_stuck", CONVERGE_S);
-    println!(
-        "μ_c {mu_c:.4} (true 0.03), μ_s {mu_s:.4} (true 0.05), ratio {:.2} (true 1.67, nominal 4); \
+    // Twins are large (their config copy included): a thread with room for them.
+    big_stack(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let c = case(0, Law::Paper, Law::Paper, hidden(0.03, 0.05));
+        let r = run(&identifying(), &c, dir.path());
+        let mu_c = dump_mean(dir.path(), &c, "bit_param1", DURATION_S - 10.0);
+        let mu_s = dump_mean(dir.path(), &c, "bit_param2", DURATION_S - 10.0);
+        let stuck = dump_mean(dir.path(), &c, "true_stuck", CONVERGE_S);
+        println!(
+            "μ_c {mu_c:.4} (true 0.03), μ_s {mu_s:.4} (true 0.05), ratio {:.2} (true 1.67, nominal 4); \
          truth stuck {:.1} % of 200–300 s; bit rpm RMS {:.1} % est / {:.1} % OL, stick/slip {:.3} / {:.3}",
-        mu_s / mu_c,
-        100.0 * stuck,
-        r.estimator.bit_rpm_rms_pct,
-        r.open_loop.bit_rpm_rms_pct,
-        r.estimator.stick_accuracy,
-        r.open_loop.stick_accuracy,
-    );
-    assert!(stuck > 0.01, "the truth must stick and slip: {stuck}");
-    let truth = 5.0 / 3.0;
-    assert!(
-        (mu_s / mu_c - truth).abs() <= 0.5 * (4.0 - truth),
-        "{mu_s} / {mu_c}"
-    );
-    assert!((mu_c - 0.03).abs() <= 0.3 * 0.03, "{mu_c}");
+            mu_s / mu_c,
+            100.0 * stuck,
+            r.estimator.bit_rpm_rms_pct,
+            r.open_loop.bit_rpm_rms_pct,
+            r.estimator.stick_accuracy,
+            r.open_loop.stick_accuracy,
+        );
+        assert!(stuck > 0.01, "the truth must stick and slip: {stuck}");
+        let truth = 5.0 / 3.0;
+        assert!(
+            (mu_s / mu_c - truth).abs() <= 0.5 * (4.0 - truth),
+            "{mu_s} / {mu_c}"
+        );
+        assert!((mu_c - 0.03).abs() <= 0.3 * 0.03, "{mu_c}");
+    });
 }

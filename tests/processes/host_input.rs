@@ -221,7 +221,7 @@ fn las_and_witsml_time_logs_are_read_like_csv() {
                 "`STOR [KFT.LBF]` → surface_torque",
                 "[kft.lbf] × 1355.82 → N.m",
                 "`HKLD [KLBF]`",
-                "[klbf] × 4448.22 → N",
+                "→ hook_load           [klbf   ] × 4448.22 → N",
                 "`TFLO [GPM]`",
                 "`SPPA [PSI]`",
                 "ignored: `GASA [%]`",
