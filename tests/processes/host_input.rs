@@ -237,7 +237,7 @@ fn las_and_witsml_time_logs_are_read_like_csv() {
             &[
                 "WITSML 1.4.1 log `Surface time log 1 s`, index `TIME` (date time), nullValue -999.25; 8 columns, 40 <data> rows",
                 "time `TIME`: ISO 8601 date-times",
-                "`TQA [kN.m]` → surface_torque",
+                "`TQA [kN.m]`   → surface_torque      [kN.m ] × 1000 → N.m",
                 "`HKLA [kN]`",
                 "`MFIA [L/min]`",
                 "`SPPA [kPa]`",
