@@ -108,6 +108,20 @@ fn sgn_eps(s: f64, eps: f64) -> (f64, f64) {
 }
 
 impl Wall {
+    /// The configured law's friction direction at sliding velocity (absolute axial speed
+    /// `axial_speed`, circumferential `vc`) and its rates, `(g_a, g_c, ∂g_a/∂u̇, ∂g_c/∂v_c,
+    /// ∂g_a/∂v_c)`: the resolved, smooth direction of the sliding law, or the paper's
+    /// `sgn_ε(v_c)` with no axial part. The one place the law is chosen.
+    #[inline]
+    pub fn direction(&self, axial_speed: f64, vc: f64) -> (f64, f64, f64, f64, f64) {
+        if self.sliding {
+            resolved(axial_speed, vc, self.reg_speed)
+        } else {
+            let (sg, dsg) = sgn_eps(vc, self.reg_speed);
+            (0.0, sg, 0.0, dsg, 0.0)
+        }
+    }
+
     /// Evaluate the contact at position (v, w), velocity (v̇, ẇ), absolute spin ω and absolute
     /// axial speed `axial_speed` (used by the sliding law only).
     /// `a1` is the Newmark constant γ/(βΔt) that relates a displacement change to a velocity change.
@@ -142,13 +156,8 @@ impl Wall {
         let tangent = k_el + if rdot > 0.0 { self.damping * a1 } else { 0.0 };
         let v_rel = self.radius * spin + (pos[0] * vel[1] - pos[1] * vel[0]) / r;
         let mu_n = self.friction * normal;
-        let (sg, dsg, axial, axial_rate, cross_rate) = if self.sliding {
-            let (ga, gc, dga, dgc, dx) = resolved(axial_speed, v_rel, self.reg_speed);
-            (gc, dgc, -mu_n * ga, -mu_n * dga, -mu_n * dx)
-        } else {
-            let (sg, dsg) = sgn_eps(v_rel, self.reg_speed);
-            (sg, dsg, 0.0, 0.0, 0.0)
-        };
+        let (ga, sg, dga, dsg, dx) = self.direction(axial_speed, v_rel);
+        let (axial, axial_rate, cross_rate) = (-mu_n * ga, -mu_n * dga, -mu_n * dx);
         let ft = -mu_n * sg;
         ContactForce {
             normal,
@@ -178,13 +187,7 @@ impl Wall {
         if normal <= 0.0 {
             return (0.0, 0.0);
         }
-        let vc = self.radius * spin + whirl;
-        let (sg, dsg) = if self.sliding {
-            let (_, gc, _, dgc, _) = resolved(axial_speed, vc, self.reg_speed);
-            (gc, dgc)
-        } else {
-            sgn_eps(vc, self.reg_speed)
-        };
+        let (_, sg, _, dsg, _) = self.direction(axial_speed, self.radius * spin + whirl);
         let k = -self.friction * normal * self.radius;
         (k * sg, k * self.radius * dsg)
     }

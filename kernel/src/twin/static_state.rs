@@ -113,19 +113,7 @@ impl<const N: usize> Twin<N> {
             &mut w,
         );
         if omega != 0.0 {
-            let mut r = [0.0; N];
-            for (i, ri) in r.iter_mut().enumerate() {
-                *ri = -self.sys.to_c[i] * omega;
-            }
-            r[N - 1] -= self.static_bit_torque(w0, omega);
-            thomas(
-                &self.sys.to_k.d,
-                &self.sys.to_k.o,
-                &r,
-                None,
-                &mut self.to.x,
-                &mut w,
-            );
+            self.wind_up(omega, self.static_bit_torque(w0, omega), false);
             self.stuck = false;
         } else {
             self.stuck = true;
@@ -149,6 +137,29 @@ impl<const N: usize> Twin<N> {
         if let Some(law) = self.model.cut {
             self.seat_profile(&law, w0);
         }
+    }
+
+    /// The steady wind-up at uniform spin `omega` into the torsional state: `K_t φ = −c_t ω`
+    /// with the bit torque `bit_torque` at the bit and, with `wall`, each node's wall friction
+    /// moment (the contact states in the work area).
+    fn wind_up(&mut self, omega: f64, bit_torque: f64, wall: bool) {
+        let mut r = [0.0; N];
+        for (i, ri) in r.iter_mut().enumerate() {
+            *ri = -self.sys.to_c[i] * omega;
+            if wall {
+                *ri += self.work.contact[i].torque;
+            }
+        }
+        r[N - 1] -= bit_torque;
+        let mut w = [0.0; N];
+        thomas(
+            &self.sys.to_k.d,
+            &self.sys.to_k.o,
+            &r,
+            None,
+            &mut self.to.x,
+            &mut w,
+        );
     }
 
     /// Lay the string on the wall of the surveyed hole at spin `omega` (module head): lateral
@@ -180,14 +191,7 @@ impl<const N: usize> Twin<N> {
             };
             let c = self.work.contact[i];
             if omega != 0.0 && c.normal > 0.0 {
-                let vc = wall.radius * omega;
-                let s = if wall.sliding {
-                    vc / libm::sqrt(vc * vc + wall.reg_speed * wall.reg_speed)
-                } else if libm::fabs(vc) >= wall.reg_speed {
-                    if vc > 0.0 { 1.0 } else { -1.0 }
-                } else {
-                    vc / wall.reg_speed
-                };
+                let (_, s, _, _, _) = wall.direction(0.0, wall.radius * omega);
                 let m = wall.friction * s;
                 let root = libm::sqrt(1.0 + m * m);
                 let f_n = c.normal / root;
@@ -203,20 +207,7 @@ impl<const N: usize> Twin<N> {
         }
         self.work.la_x = self.la.x;
         if omega != 0.0 {
-            let mut r = [0.0; N];
-            for (i, ri) in r.iter_mut().enumerate() {
-                *ri = -self.sys.to_c[i] * omega + self.work.contact[i].torque;
-            }
-            r[N - 1] -= self.work.bit_torque;
-            let mut w = [0.0; N];
-            thomas(
-                &self.sys.to_k.d,
-                &self.sys.to_k.o,
-                &r,
-                None,
-                &mut self.to.x,
-                &mut w,
-            );
+            self.wind_up(omega, self.work.bit_torque, true);
             self.work.to_x = self.to.x;
         }
     }
